@@ -1,0 +1,45 @@
+"""railvti: vertical railway vehicle–track interaction dynamics.
+
+A vehicle with a flexible car body (free–free Euler–Bernoulli beam by modal
+superposition) and under-floor equipment, running over a ballasted discrete-support
+track, coupled by Hertzian wheel–rail contact and integrated by Newmark-beta.
+
+The one entry point is :func:`simulate`; scenarios come from :func:`load_scenario`
+or :func:`scenario_from_dict`.
+"""
+
+from importlib.metadata import PackageNotFoundError, version as _version
+
+from .scenario import (
+    Contact,
+    Equipment,
+    Output,
+    Run,
+    Scenario,
+    ScenarioError,
+    ScenarioWarning,
+    Track,
+    Vehicle,
+    load_scenario,
+    scenario_from_dict,
+)
+
+try:
+    __version__ = _version("railvti")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree
+    __version__ = "0+unknown"
+
+__all__ = [
+    "__version__",
+    "Contact",
+    "Equipment",
+    "Output",
+    "Run",
+    "Scenario",
+    "ScenarioError",
+    "ScenarioWarning",
+    "Track",
+    "Vehicle",
+    "load_scenario",
+    "scenario_from_dict",
+]

@@ -1,0 +1,718 @@
+"""Scenario files (format 1): loading, validation and immutable parameter objects.
+
+A scenario is one TOML document (``docs/scenario.md``).  :func:`load_scenario` reads a
+file, :func:`scenario_from_dict` takes the same data from Python; both return a frozen
+:class:`Scenario` or raise :class:`ScenarioError`, whose message names the file, the key
+path (``vehicles[0].equipment[1].stiffness``) and what is wrong.
+
+Every value is SI (``speed_kmh`` excepted, converted once by :attr:`Run.speed_ms`).
+Vehicle values are whole-vehicle values; the models halve them (``docs/model.md`` s.2).
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import re
+import tomllib
+import warnings
+from pathlib import Path
+from typing import Annotated, Any, ClassVar, Literal, Union
+
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+)
+
+__all__ = [
+    "ScenarioError",
+    "ScenarioWarning",
+    "Equipment",
+    "Vehicle",
+    "Track",
+    "Contact",
+    "Run",
+    "Output",
+    "Harmonic",
+    "CosineDip",
+    "PsdIrregularity",
+    "ProfileIrregularity",
+    "Irregularity",
+    "Scenario",
+    "load_scenario",
+    "scenario_from_dict",
+    "get_key",
+    "set_key",
+    "SPECTRA",
+]
+
+SPECTRA = (
+    "german-low",
+    "german-high",
+    "fra-1",
+    "fra-2",
+    "fra-3",
+    "fra-4",
+    "fra-5",
+    "fra-6",
+    "china-ballastless",
+)
+
+
+class ScenarioError(ValueError):
+    """An invalid scenario.
+
+    Attributes
+    ----------
+    source : str
+        The file (or ``"<dict>"``) the scenario came from.
+    problems : list of (str, str)
+        ``(key path, what is wrong)`` pairs, in the order found.
+    """
+
+    def __init__(self, source: str, problems: list[tuple[str, str]]):
+        self.source = source
+        self.problems = list(problems)
+        lines = [f"{source}: {key}: {msg}" if key else f"{source}: {msg}" for key, msg in self.problems]
+        super().__init__("\n".join(lines))
+
+
+class ScenarioWarning(UserWarning):
+    """A scenario that is valid but probably not what was meant."""
+
+
+def _to_tuple(value: Any) -> Any:
+    return tuple(value) if isinstance(value, list) else value
+
+
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+FloatTuple = Annotated[tuple[float, ...], BeforeValidator(_to_tuple)]
+
+
+class _Params(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+    def replace(self, **changes: Any):
+        """Return a copy with ``changes`` applied and validated again."""
+        data = self.model_dump()
+        data.update(changes)
+        return type(self).model_validate(data)
+
+
+class Equipment(_Params):
+    """One item of under-floor equipment (whole-vehicle values).
+
+    Parameters
+    ----------
+    mass : float
+        kg.
+    position : float
+        m from the car body's rear end, ``0 <= position <= carbody_length``.
+    stiffness : float, optional
+        N/m of the elastic mount; omit (with ``damping``) for a rigid mount.
+    damping : float, optional
+        N s/m of the elastic mount (default 0).
+    """
+
+    mass: Positive
+    position: NonNegative
+    stiffness: Positive | None = None
+    damping: NonNegative | None = None
+
+    @property
+    def rigid(self) -> bool:
+        """True for a rigid mount (no stiffness given)."""
+        return self.stiffness is None
+
+
+class Vehicle(_Params):
+    """One vehicle: car body, two bogies, four wheelsets (whole-vehicle values, SI)."""
+
+    offset: NonNegative = 0.0
+    carbody_mass: Positive
+    carbody_pitch_inertia: Positive | None = None
+    carbody_length: Positive
+    carbody_bending_stiffness: Positive | None = None
+    flexible_modes: Annotated[int, Field(ge=0, le=200)] = 0
+    modal_damping: Union[NonNegative, Annotated[tuple[NonNegative, ...], BeforeValidator(_to_tuple)]] = 0.0
+    bogie_mass: Positive
+    bogie_pitch_inertia: Positive
+    wheelset_mass: Positive
+    bogie_half_distance: Positive
+    wheelbase_half: Positive
+    primary_stiffness: Positive
+    primary_damping: NonNegative
+    secondary_stiffness: Positive
+    secondary_damping: NonNegative
+    equipment: Annotated[tuple[Equipment, ...], BeforeValidator(_to_tuple)] = ()
+
+    @property
+    def pitch_inertia(self) -> float:
+        """Car body pitch inertia J_c in kg m^2 (default ``m_c L^2 / 12``)."""
+        if self.carbody_pitch_inertia is not None:
+            return self.carbody_pitch_inertia
+        return self.carbody_mass * self.carbody_length**2 / 12.0
+
+    @property
+    def damping_ratios(self) -> tuple[float, ...]:
+        """Modal damping ratio of each of the ``flexible_modes`` bending modes."""
+        if isinstance(self.modal_damping, tuple):
+            return self.modal_damping
+        return (float(self.modal_damping),) * self.flexible_modes
+
+    @property
+    def bogie_positions(self) -> tuple[float, float]:
+        """Car body coordinates xi_1 (front) and xi_2 (rear) of the bogie centres, m."""
+        half = self.carbody_length / 2.0
+        return (half + self.bogie_half_distance, half - self.bogie_half_distance)
+
+    @property
+    def wheelset_positions(self) -> tuple[float, float, float, float]:
+        """Car body coordinates of wheelsets 1..4 (1 = leading), m."""
+        x1, x2 = self.bogie_positions
+        lw = self.wheelbase_half
+        return (x1 + lw, x1 - lw, x2 + lw, x2 - lw)
+
+    @property
+    def wheelset_lags(self) -> tuple[float, float, float, float]:
+        """Distance of each wheelset behind the train's leading wheelset, m."""
+        lead = self.wheelset_positions[0]
+        return tuple(self.offset + lead - xi for xi in self.wheelset_positions)
+
+
+class Track(_Params):
+    """The track of one rail (``model = "dsm"``) or a rigid rail (``model = "rigid"``).
+
+    All DSM values are per rail / per rail seat (``docs/model.md`` s.4).  Sleeper and
+    ballast masses may be zero (a massless layer), which tests and limit studies use.
+    """
+
+    model: Literal["dsm", "rigid"]
+    length: Positive
+    sleeper_spacing: Positive | None = None
+    elements_per_bay: Annotated[int, Field(ge=1, le=64)] = 2
+    rail_bending_stiffness: Positive | None = None
+    rail_mass: Positive | None = None
+    pad_stiffness: Positive | None = None
+    pad_damping: NonNegative | None = None
+    sleeper_mass: NonNegative | None = None
+    ballast_mass: NonNegative | None = None
+    ballast_stiffness: Positive | None = None
+    ballast_damping: NonNegative | None = None
+    subgrade_stiffness: Positive | None = None
+    subgrade_damping: NonNegative | None = None
+    ballast_shear_stiffness: NonNegative | None = None
+    ballast_shear_damping: NonNegative | None = None
+    rail_damping_alpha: NonNegative = 0.0
+    rail_damping_beta: NonNegative = 0.0
+
+    DSM_KEYS: ClassVar[tuple[str, ...]] = (
+        "sleeper_spacing",
+        "rail_bending_stiffness",
+        "rail_mass",
+        "pad_stiffness",
+        "pad_damping",
+        "sleeper_mass",
+        "ballast_mass",
+        "ballast_stiffness",
+        "ballast_damping",
+        "subgrade_stiffness",
+        "subgrade_damping",
+        "ballast_shear_stiffness",
+        "ballast_shear_damping",
+    )
+
+    @property
+    def n_bays(self) -> int:
+        """Number of sleeper bays, ``round(length / sleeper_spacing)`` (DSM only)."""
+        return int(round(self.length / self.sleeper_spacing))
+
+    @property
+    def rail_length(self) -> float:
+        """Modelled rail length in m: ``n_bays * l_s`` (DSM), ``length`` (rigid)."""
+        if self.model == "rigid":
+            return self.length
+        return self.n_bays * self.sleeper_spacing
+
+
+class Contact(_Params):
+    """Wheel–rail contact: ``model`` "linear" (K_H from P0) or "hertz".
+
+    Give the Hertz constant ``constant`` G in m/N^(2/3), or ``wheel_radius`` (m) and
+    ``tread`` ("conical" or "worn").
+    """
+
+    model: Literal["linear", "hertz"]
+    constant: Positive | None = None
+    wheel_radius: Positive | None = None
+    tread: Literal["conical", "worn"] | None = None
+
+    @property
+    def hertz_constant(self) -> float:
+        """G in m/N^(2/3): given, or Zhai's relation from the wheel radius."""
+        if self.constant is not None:
+            return self.constant
+        if self.tread == "conical":
+            return 4.57e-8 * self.wheel_radius**-0.149
+        return 3.86e-8 * self.wheel_radius**-0.115
+
+
+class Run(_Params):
+    """Speed (m/s or km/h, exactly one), time step (s), start and end of the leading wheelset (m)."""
+
+    speed: Positive | None = None
+    speed_kmh: Positive | None = None
+    time_step: Positive
+    start: float
+    end: float
+    gravity: NonNegative = 9.81
+    newmark_beta: float = 0.25
+    newmark_gamma: float = 0.5
+
+    @property
+    def speed_ms(self) -> float:
+        """Running speed in m/s."""
+        return self.speed if self.speed is not None else self.speed_kmh / 3.6
+
+    @property
+    def n_steps(self) -> int:
+        """Number of time steps: ``ceil((end - start) / (v dt))`` (model.md s.6)."""
+        travel = (self.end - self.start) / (self.speed_ms * self.time_step)
+        return max(1, int(math.ceil(travel - 1e-9)))
+
+
+class Output(_Params):
+    """What a run keeps: car body points (m from the rear end), rail points (m), decimation."""
+
+    carbody_points: FloatTuple | None = None
+    rail_points: FloatTuple | None = None
+    every: Annotated[int, Field(ge=1)] = 1
+    settle: NonNegative = 0.0
+
+
+class Harmonic(_Params):
+    """``r = amplitude sin(2 pi (x - start) / wavelength)`` on ``[start, end]`` (m)."""
+
+    kind: Literal["harmonic"]
+    amplitude: float
+    wavelength: Positive
+    start: float
+    end: float
+
+
+class CosineDip(_Params):
+    """``r = depth/2 (1 - cos(2 pi (x - position)/length))`` on ``[position, position + length]``."""
+
+    kind: Literal["cosine_dip"]
+    depth: float
+    position: float
+    length: Positive
+
+
+class PsdIrregularity(_Params):
+    """A random profile from a one-sided PSD by harmonic superposition (scenario.md)."""
+
+    kind: Literal["psd"]
+    spectrum: Literal[SPECTRA]  # type: ignore[valid-type]
+    wavelength_min: Positive
+    wavelength_max: Positive
+    seed: Annotated[int, Field(ge=0)]
+    components: Annotated[int, Field(ge=1, le=1_000_000)] = 2048
+
+
+class ProfileIrregularity(_Params):
+    """A measured profile: CSV with columns x [m], r [m]; the path is resolved at load time."""
+
+    kind: Literal["profile"]
+    file: str
+
+
+Irregularity = Annotated[
+    Union[Harmonic, CosineDip, PsdIrregularity, ProfileIrregularity],
+    Field(discriminator="kind"),
+]
+
+
+class Scenario(_Params):
+    """A complete, validated scenario (immutable).
+
+    Build it with :func:`load_scenario` or :func:`scenario_from_dict`; vary it with
+    :meth:`with_key`.
+    """
+
+    format: Literal[1]
+    name: str = ""
+    vehicles: Annotated[tuple[Vehicle, ...], BeforeValidator(_to_tuple), Field(min_length=1)]
+    track: Track
+    contact: Contact
+    run: Run
+    output: Output = Output()
+    irregularity: Annotated[tuple[Irregularity, ...], BeforeValidator(_to_tuple)] = ()
+
+    @property
+    def carbody_points(self) -> tuple[float, ...]:
+        """Output car body points (m from the rear end); default centre, rear and front bogie."""
+        if self.output.carbody_points is not None:
+            return self.output.carbody_points
+        v = self.vehicles[0]
+        half = v.carbody_length / 2.0
+        return (half, half - v.bogie_half_distance, half + v.bogie_half_distance)
+
+    @property
+    def rail_points(self) -> tuple[float, ...]:
+        """Output rail points (m); default one mid-span point near the middle of the track."""
+        if self.output.rail_points is not None:
+            return self.output.rail_points
+        if self.track.model == "rigid":
+            return (0.5 * self.track.length,)
+        ls = self.track.sleeper_spacing
+        return ((self.track.n_bays // 2 + 0.5) * ls,)
+
+    @property
+    def wheelset_lags(self) -> tuple[float, ...]:
+        """Every wheelset's distance behind the train's leading wheelset, front to back (m)."""
+        return tuple(lag for v in self.vehicles for lag in v.wheelset_lags)
+
+    def to_dict(self) -> dict:
+        """The scenario as plain data (defaults filled in, ``None`` left out)."""
+        return self.model_dump(mode="python", exclude_none=True)
+
+    def to_toml(self) -> str:
+        """The scenario as TOML text that :func:`scenario_from_dict` reads back."""
+        import tomli_w
+
+        return tomli_w.dumps(_lists(self.to_dict()))
+
+    def with_key(self, key: str, value: Any) -> "Scenario":
+        """Return a copy with the value at dotted ``key`` (``vehicles[0].carbody_mass``) set."""
+        data = self.to_dict()
+        set_key(data, key, value)
+        return scenario_from_dict(data, source=f"<{key} = {value!r}>")
+
+
+def _lists(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _lists(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_lists(v) for v in obj]
+    return obj
+
+
+# --------------------------------------------------------------------------- key paths
+
+_KEY_TOKEN = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
+
+
+def _parse_key(key: str) -> list[str | int]:
+    parts: list[str | int] = []
+    for chunk in key.split("."):
+        pos = 0
+        for m in _KEY_TOKEN.finditer(chunk):
+            if m.start() != pos:
+                raise KeyError(f"bad key path {key!r}")
+            parts.append(m.group(1) if m.group(1) is not None else int(m.group(2)))
+            pos = m.end()
+        if pos != len(chunk) or not chunk:
+            raise KeyError(f"bad key path {key!r}")
+    return parts
+
+
+def get_key(data: dict, key: str) -> Any:
+    """The value at dotted ``key`` in nested ``data`` (``KeyError`` if absent)."""
+    node: Any = data
+    for part in _parse_key(key):
+        try:
+            node = node[part]
+        except (KeyError, IndexError, TypeError):
+            raise KeyError(f"no key {key!r} in the scenario") from None
+    return node
+
+
+def set_key(data: dict, key: str, value: Any) -> None:
+    """Set the value at dotted ``key`` in nested ``data`` in place (parents must exist)."""
+    parts = _parse_key(key)
+    node: Any = data
+    for part in parts[:-1]:
+        try:
+            node = node[part]
+        except (KeyError, IndexError, TypeError):
+            raise KeyError(f"no key {key!r} in the scenario") from None
+    last = parts[-1]
+    if isinstance(last, int):
+        if not isinstance(node, list) or last >= len(node):
+            raise KeyError(f"no key {key!r} in the scenario")
+    elif not isinstance(node, dict):
+        raise KeyError(f"no key {key!r} in the scenario")
+    node[last] = value
+
+
+def _path(loc: tuple) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+# --------------------------------------------------------------------------- errors
+
+_MODEL_OF = {
+    (): Scenario,
+    ("vehicles",): Vehicle,
+    ("vehicles", "equipment"): Equipment,
+    ("track",): Track,
+    ("contact",): Contact,
+    ("run",): Run,
+    ("output",): Output,
+}
+_IRREGULARITY_MODELS = {
+    "harmonic": Harmonic,
+    "cosine_dip": CosineDip,
+    "psd": PsdIrregularity,
+    "profile": ProfileIrregularity,
+}
+
+
+def _known_keys(loc: tuple, data: Any) -> list[str]:
+    names = tuple(p for p in loc if isinstance(p, str))
+    if names and names[0] == "irregularity":
+        kind = None
+        try:
+            kind = data["irregularity"][loc[1]].get("kind")
+        except (KeyError, IndexError, TypeError, AttributeError):
+            pass
+        model = _IRREGULARITY_MODELS.get(kind)
+        return list(model.model_fields) if model else ["kind"]
+    model = _MODEL_OF.get(names)
+    return list(model.model_fields) if model else []
+
+
+def _describe(err: dict, data: Any) -> tuple[str, str]:
+    loc = tuple(err["loc"])
+    # pydantic puts union branches and tagged-union kinds into the location; drop them
+    loc = tuple(p for p in loc if not (isinstance(p, str) and (p in _IRREGULARITY_MODELS or "[" in p
+                                                                    or p in {"float", "function-before"})))
+    typ = err["type"]
+    ctx = err.get("ctx") or {}
+    value = err.get("input")
+    if typ == "extra_forbidden":
+        name = str(loc[-1])
+        known = _known_keys(loc[:-1], data)
+        close = difflib.get_close_matches(name, known, n=1, cutoff=0.6)
+        hint = f"; did you mean {close[0]!r}?" if close else (f"; known keys: {', '.join(known)}" if known else "")
+        return _path(loc), f"unknown key{hint}"
+    if typ == "missing":
+        return _path(loc), "required key is missing"
+    if typ in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
+        op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}[typ]
+        bound = next(iter(ctx.values()), "?")
+        return _path(loc), f"must be {op} {bound} (got {value!r})"
+    if typ in ("float_type", "int_type", "string_type", "tuple_type", "model_type", "bool_type",
+               "dict_type", "model_attributes_type", "list_type", "int_from_float"):
+        want = {"float_type": "a number", "int_type": "an integer", "int_from_float": "an integer",
+                "string_type": "a string", "tuple_type": "a list", "list_type": "a list",
+                "model_type": "a table", "dict_type": "a table", "model_attributes_type": "a table",
+                "bool_type": "true or false"}[typ]
+        return _path(loc), f"must be {want} (got {type(value).__name__} {value!r})"
+    if typ == "finite_number":
+        return _path(loc), f"must be a finite number (got {value!r})"
+    if typ in ("literal_error", "union_tag_invalid"):
+        expected = ctx.get("expected") or ctx.get("expected_tags") or ""
+        got = value if typ == "literal_error" else ctx.get("tag", value)
+        if typ == "union_tag_invalid":
+            loc = loc + ("kind",)
+        return _path(loc), f"must be one of {expected} (got {got!r})"
+    if typ == "union_tag_not_found":
+        return _path(loc + ("kind",)), "required key is missing (one of harmonic, cosine_dip, psd, profile)"
+    if typ == "too_short":
+        return _path(loc), "must not be empty"
+    msg = err["msg"]
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    return _path(loc), msg
+
+
+def _semantic_problems(s: Scenario) -> list[tuple[str, str]]:
+    """Cross-key checks that a per-key type/bound check cannot express."""
+    out: list[tuple[str, str]] = []
+    add = lambda key, msg: out.append((key, msg))  # noqa: E731
+
+    prev_tail = None
+    for i, v in enumerate(s.vehicles):
+        p = f"vehicles[{i}]"
+        L = v.carbody_length
+        if v.flexible_modes > 0 and v.carbody_bending_stiffness is None:
+            add(f"{p}.carbody_bending_stiffness", "required key is missing (flexible_modes > 0)")
+        if isinstance(v.modal_damping, tuple) and len(v.modal_damping) != v.flexible_modes:
+            add(f"{p}.modal_damping", f"has {len(v.modal_damping)} values for flexible_modes = {v.flexible_modes}")
+        if v.bogie_half_distance >= L / 2:
+            add(f"{p}.bogie_half_distance", f"bogie centres at L/2 +- {v.bogie_half_distance:g} m lie outside the "
+                f"car body (carbody_length {L:g} m): must be < {L / 2:g}")
+        if v.wheelbase_half >= v.bogie_half_distance:
+            add(f"{p}.wheelbase_half", f"the two bogies' wheelsets overlap: must be < bogie_half_distance "
+                f"({v.bogie_half_distance:g} m)")
+        for k, e in enumerate(v.equipment):
+            if e.position > L:
+                add(f"{p}.equipment[{k}].position", f"{e.position:g} m lies outside the car body (0 .. {L:g} m)")
+            if e.stiffness is None and e.damping is not None:
+                add(f"{p}.equipment[{k}].damping", "damping without stiffness: give stiffness for an elastic "
+                    "mount, or neither for a rigid mount")
+        if i == 0 and v.offset != 0:
+            add(f"{p}.offset", f"the first vehicle's offset must be 0 (got {v.offset:g})")
+        if prev_tail is not None and v.offset < prev_tail:
+            add(f"{p}.offset", f"{v.offset:g} m puts its leading wheelset ahead of the previous vehicle's trailing "
+                f"wheelset ({prev_tail:g} m behind the train's front)")
+        prev_tail = v.wheelset_lags[-1]
+
+    t = s.track
+    if t.model == "dsm":
+        for key in Track.DSM_KEYS:
+            if getattr(t, key) is None:
+                add(f"track.{key}", 'required key is missing (model = "dsm")')
+        if t.sleeper_spacing is not None and t.length / t.sleeper_spacing < 4:
+            add("track.length", f"{t.length:g} m holds fewer than 4 sleeper bays of {t.sleeper_spacing:g} m")
+
+    c = s.contact
+    if c.constant is not None and (c.wheel_radius is not None or c.tread is not None):
+        add("contact.constant", "give either constant, or wheel_radius and tread, not both")
+    elif c.constant is None:
+        if c.wheel_radius is None:
+            add("contact.constant", "required key is missing (or give wheel_radius and tread)")
+        elif c.tread is None:
+            add("contact.tread", 'required with wheel_radius ("conical" or "worn")')
+    if c.tread is not None and c.wheel_radius is None and c.constant is None:
+        add("contact.wheel_radius", "required with tread")
+
+    r = s.run
+    if r.speed is not None and r.speed_kmh is not None:
+        add("run.speed_kmh", "speed and speed_kmh are both given: give exactly one")
+    elif r.speed is None and r.speed_kmh is None:
+        add("run.speed", "required key is missing (or give speed_kmh)")
+    if r.end <= r.start:
+        add("run.end", f"must be > run.start ({r.start:g} m), got {r.end:g}")
+    if r.newmark_beta <= 0:
+        add("run.newmark_beta", f"must be > 0: the scheme is implicit (got {r.newmark_beta:g})")
+    if r.newmark_gamma <= 0:
+        add("run.newmark_gamma", f"must be > 0 (got {r.newmark_gamma:g})")
+
+    L0 = min(v.carbody_length for v in s.vehicles)
+    for k, xi in enumerate(s.output.carbody_points or ()):
+        if not 0 <= xi <= L0:
+            add(f"output.carbody_points[{k}]", f"{xi:g} m lies outside the car body (0 .. {L0:g} m)")
+    rail_len = t.rail_length if (t.model == "rigid" or t.sleeper_spacing) else t.length
+    for k, x in enumerate(s.output.rail_points or ()):
+        if not 0 <= x <= rail_len:
+            add(f"output.rail_points[{k}]", f"{x:g} m lies outside the track (0 .. {rail_len:g} m)")
+
+    for k, irr in enumerate(s.irregularity):
+        p = f"irregularity[{k}]"
+        if isinstance(irr, Harmonic):
+            if irr.end <= irr.start:
+                add(f"{p}.end", f"must be > start ({irr.start:g} m)")
+            else:
+                halves = 2 * (irr.end - irr.start) / irr.wavelength
+                if abs(halves - round(halves)) > 1e-6 * max(1.0, halves):
+                    add(f"{p}.end", f"end - start = {irr.end - irr.start:g} m is not a whole number of half "
+                        f"wavelengths ({irr.wavelength / 2:g} m): the profile would step at the end")
+        elif isinstance(irr, PsdIrregularity):
+            if irr.wavelength_max <= irr.wavelength_min:
+                add(f"{p}.wavelength_max", f"must be > wavelength_min ({irr.wavelength_min:g} m)")
+        elif isinstance(irr, ProfileIrregularity):
+            if not Path(irr.file).is_file():
+                add(f"{p}.file", f"no such file: {irr.file}")
+
+    if not out and r.end > r.start and (r.speed is None) != (r.speed_kmh is None):
+        x_last = r.start + r.n_steps * r.speed_ms * r.time_step
+        wheel = 0
+        for i, v in enumerate(s.vehicles):
+            for j, lag in enumerate(v.wheelset_lags):
+                wheel += 1
+                lo, hi = r.start - lag, x_last - lag
+                if lo < 0 or hi > rail_len:
+                    add("run.start" if lo < 0 else "run.end",
+                        f"wheelset {wheel} (vehicle {i + 1}, wheelset {j + 1}) would run over {lo:g} .. {hi:g} m, "
+                        f"outside the track (0 .. {rail_len:g} m)")
+    return out
+
+
+def _warnings(s: Scenario) -> list[str]:
+    r = s.run
+    out = []
+    if r.newmark_gamma < 0.5 or r.newmark_beta < (r.newmark_gamma + 0.5) ** 2 / 4:
+        out.append(f"run: Newmark gamma = {r.newmark_gamma:g}, beta = {r.newmark_beta:g} is not unconditionally "
+                   "stable (needs gamma >= 1/2 and beta >= (gamma + 1/2)^2 / 4)")
+    return out
+
+
+def _resolve_files(data: dict, base: Path) -> dict:
+    irr = data.get("irregularity")
+    if isinstance(irr, list):
+        data = copy.deepcopy(data)
+        for item in data["irregularity"]:
+            if isinstance(item, dict) and item.get("kind") == "profile" and isinstance(item.get("file"), str):
+                item["file"] = str((base / item["file"]).resolve())
+    return data
+
+
+def scenario_from_dict(data: dict, source: str = "<dict>", base_dir: str | Path | None = None) -> Scenario:
+    """Validate scenario data (as read from TOML) and return a :class:`Scenario`.
+
+    Parameters
+    ----------
+    data : dict
+        The scenario's tables and keys (scenario.md).
+    source : str
+        Name used in error messages (the file name).
+    base_dir : path, optional
+        Folder that relative ``profile`` files are resolved against (default: cwd).
+
+    Raises
+    ------
+    ScenarioError
+        Listing every problem found, each with its key path.
+    """
+    if not isinstance(data, dict):
+        raise ScenarioError(source, [("", "a scenario must be a table of keys")])
+    data = _resolve_files(data, Path(base_dir) if base_dir is not None else Path.cwd())
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as exc:
+        problems = []
+        for err in exc.errors():
+            p = _describe(err, data)
+            if p not in problems:
+                problems.append(p)
+        raise ScenarioError(source, problems) from None
+    problems = _semantic_problems(scenario)
+    if problems:
+        raise ScenarioError(source, problems)
+    for msg in _warnings(scenario):
+        warnings.warn(f"{source}: {msg}", ScenarioWarning, stacklevel=2)
+    return scenario
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario TOML file.
+
+    Raises
+    ------
+    ScenarioError
+        If the file cannot be read, is not TOML, or is not a valid scenario.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError(str(path), [("", f"cannot read the file: {exc.strerror or exc}")]) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(str(path), [("", f"not valid TOML: {exc}")]) from None
+    return scenario_from_dict(data, source=str(path), base_dir=path.parent)
