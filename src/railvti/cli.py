@@ -14,6 +14,28 @@ from .scenario import Scenario, ScenarioError, ScenarioWarning, load_scenario
 EXIT_INVALID = 2
 
 
+def _scenario_path(file: str | None, preset: str | None) -> str:
+    """The scenario file to use: FILE, or the built-in preset's file (exit 2 on misuse)."""
+    from .presets import preset_path
+
+    if (file is None) == (preset is None):
+        click.echo("error: give a scenario FILE or --preset NAME (one of the two)", err=True)
+        sys.exit(EXIT_INVALID)
+    if preset is None:
+        return file
+    try:
+        return str(preset_path(preset))
+    except KeyError as exc:
+        click.echo(f"error: {exc.args[0]}", err=True)
+        sys.exit(EXIT_INVALID)
+
+
+def scenario_argument(func):
+    """Decorate a command with an optional FILE argument and a --preset option."""
+    func = click.option("--preset", default=None, metavar="NAME", help="Use a built-in scenario (see `railvti presets`).")(func)
+    return click.argument("file", required=False, type=click.Path(dir_okay=False))(func)
+
+
 def _load(path: str) -> Scenario:
     """Load a scenario or exit 2 with the validation message (no traceback)."""
     with warnings.catch_warnings(record=True) as caught:
@@ -21,7 +43,8 @@ def _load(path: str) -> Scenario:
         try:
             scenario = load_scenario(path)
         except ScenarioError as exc:
-            click.echo(f"error: {exc}", err=True)
+            for line in str(exc).splitlines():
+                click.echo(f"error: {line}", err=True)
             sys.exit(EXIT_INVALID)
     for w in caught:
         click.echo(f"warning: {w.message}", err=True)
@@ -37,7 +60,280 @@ def main() -> None:
 # --- scenario and vehicle commands (foundation) ---
 
 
+def _summary_lines(s: Scenario) -> list[str]:
+    from .contact import linear_stiffness
+    from .vehicle import static_wheel_loads
+
+    r, t, c = s.run, s.track, s.contact
+    g = r.gravity
+    lines = [f"scenario: {s.name or '(unnamed)'}  (format {s.format})"]
+    for i, v in enumerate(s.vehicles):
+        body = "rigid car body" if v.flexible_modes == 0 else f"flexible car body, {v.flexible_modes} bending modes"
+        lines.append(
+            f"vehicle {i + 1}: offset {v.offset:g} m, car body {v.carbody_mass:g} kg, L = {v.carbody_length:g} m, {body}"
+        )
+        if v.flexible_modes:
+            from .vehicle import build_vehicle
+
+            f1 = build_vehicle(v).carbody.frequencies_hz[0]
+            lines.append(f"  EI = {v.carbody_bending_stiffness:.4g} N m^2: first free-free bending {f1:.3f} Hz")
+        lines.append(
+            f"  bogies at L/2 +- {v.bogie_half_distance:g} m, wheelbase {2 * v.wheelbase_half:g} m; "
+            f"k_p {v.primary_stiffness:.4g} N/m, k_s {v.secondary_stiffness:.4g} N/m"
+        )
+        for k, e in enumerate(v.equipment):
+            mount = "rigid mount" if e.rigid else f"k {e.stiffness:.4g} N/m, c {e.damping or 0:.4g} N s/m"
+            lines.append(f"  equipment {k + 1}: {e.mass:g} kg at {e.position:g} m, {mount}")
+        p0 = static_wheel_loads(v, g)
+        lines.append("  static wheel loads: " + ", ".join(f"{p / 1e3:.2f}" for p in p0) + " kN")
+        if c.model == "linear":
+            kh = linear_stiffness(p0, c.hertz_constant)
+            lines.append("  contact stiffness K_H: " + ", ".join(f"{k:.4g}" for k in kh) + " N/m")
+    if t.model == "dsm":
+        lines.append(
+            f"track: DSM, {t.rail_length:g} m ({t.n_bays} bays of {t.sleeper_spacing:g} m, "
+            f"{t.elements_per_bay} rail elements per bay), ballast shear {t.ballast_shear_stiffness:.4g} N/m"
+        )
+    else:
+        lines.append(f"track: rigid, {t.length:g} m")
+    lines.append(f"contact: {c.model}, G = {c.hertz_constant:.4g} m/N^(2/3)")
+    duration = (r.end - r.start) / r.speed_ms
+    lines.append(
+        f"run: {r.speed_ms * 3.6:g} km/h from {r.start:g} m to {r.end:g} m ({duration:.3g} s), dt = {r.time_step:g} s, "
+        f"{r.n_steps} steps, Newmark beta {r.newmark_beta:g} gamma {r.newmark_gamma:g}"
+    )
+    for k, irr in enumerate(s.irregularity):
+        desc = ", ".join(f"{key} {val}" for key, val in irr.model_dump().items() if key != "kind")
+        lines.append(f"irregularity {k + 1}: {irr.kind} ({desc})")
+    if not s.irregularity:
+        lines.append("irregularity: none (smooth rail)")
+    lines.append(
+        "output: car body points " + ", ".join(f"{x:g}" for x in s.carbody_points) + " m; rail points "
+        + ", ".join(f"{x:g}" for x in s.rail_points) + f" m; every {s.output.every}; settle {s.output.settle:g} m"
+    )
+    return lines
+
+
+@main.command()
+def presets() -> None:
+    """List the built-in scenarios (use them with --preset NAME)."""
+    import tomllib
+
+    from .presets import preset_names, preset_path
+
+    for name in preset_names():
+        title = tomllib.loads(preset_path(name).read_text()).get("name", "")
+        click.echo(f"{name:24s} {title}")
+
+
+@main.command()
+@scenario_argument
+def check(file: str | None, preset: str | None) -> None:
+    """Validate a scenario FILE and print a summary (exit 0 valid, 2 invalid)."""
+    file = _scenario_path(file, preset)
+    scenario = _load(file)
+    for line in _summary_lines(scenario):
+        click.echo(line)
+    click.echo(f"{file}: valid")
+
+
+def _modes_report(scenario: Scenario) -> dict:
+    from .vehicle import vehicle_modes
+
+    out = []
+    for v in scenario.vehicles:
+        res = vehicle_modes(v)
+        out.append(
+            {
+                "carbody_free_free_hz": res["carbody_free_free_hz"],
+                "carbody_with_equipment_free_free_hz": res["carbody_with_equipment_free_free_hz"],
+                "modes": [
+                    {
+                        "frequency_hz": m.frequency_hz,
+                        "damping_ratio": m.damping_ratio,
+                        "motion": m.motion,
+                        "participation": {name: share for name, share in m.participation},
+                    }
+                    for m in res["modes"]
+                ],
+            }
+        )
+    return {"vehicles": out}
+
+
+@main.command()
+@scenario_argument
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+@click.option("--max-frequency", type=float, default=None, help="Only list modes up to this frequency (Hz).")
+def modes(file: str | None, preset: str | None, as_json: bool, max_frequency: float | None) -> None:
+    """Natural modes of each vehicle of FILE standing on rigid rails (wheelsets fixed)."""
+    scenario = _load(_scenario_path(file, preset))
+    report = _modes_report(scenario)
+    if max_frequency is not None:
+        for v in report["vehicles"]:
+            v["modes"] = [m for m in v["modes"] if m["frequency_hz"] <= max_frequency]
+    if as_json:
+        click.echo(json.dumps(report, indent=2))
+        return
+    for i, v in enumerate(report["vehicles"]):
+        click.echo(f"vehicle {i + 1}")
+        ff = v["carbody_free_free_hz"]
+        click.echo("  car body free-free bending (bare beam): " + (", ".join(f"{f:.3f}" for f in ff[:6]) or "none (rigid)")
+                   + (" ..." if len(ff) > 6 else "") + (" Hz" if ff else ""))
+        fe = v["carbody_with_equipment_free_free_hz"]
+        if fe and fe[: len(ff)] != ff:
+            click.echo("  car body with equipment, free-free:      " + ", ".join(f"{f:.3f}" for f in fe[:6])
+                       + (" ..." if len(fe) > 6 else "") + " Hz")
+        click.echo("  on rigid rails:")
+        click.echo(f"  {'#':>3} {'frequency Hz':>13} {'damping':>8}  motion")
+        for k, m in enumerate(v["modes"]):
+            others = ", ".join(f"{n} {p:.0%}" for n, p in list(m["participation"].items())[1:])
+            click.echo(f"  {k + 1:>3} {m['frequency_hz']:13.3f} {m['damping_ratio']:8.4f}  {m['motion']}"
+                       + (f"  (with {others})" if others else ""))
+
+
 # --- track commands (static, receptance) ---
+
+
+def _track_fail(message: str) -> None:
+    """Print a one-line error and exit 2 (bad track-command input)."""
+    click.echo(f"error: {message}", err=True)
+    sys.exit(EXIT_INVALID)
+
+
+def _track_system(path: str):
+    """Load a scenario and build its DSM track, or exit 2 (file errors, rigid track)."""
+    from .track import build_track
+
+    track = _load(path).track
+    if track.model == "rigid":
+        _track_fail(f"{path}: track.model is \"rigid\": a rigid track has no deflection or receptance")
+    return build_track(track)
+
+
+def _parse_load(text: str) -> tuple[float, float]:
+    """``"70e3@60.3"`` -> ``(60.3, 70000.0)`` (x in m, P in N)."""
+    force, sep, where = text.partition("@")
+    try:
+        if not sep:
+            raise ValueError
+        return float(where), float(force)
+    except ValueError:
+        _track_fail(f"--load {text!r}: expected P@X, a force in N at a position in m, e.g. 70e3@60.3")
+
+
+def _write_csv(path: str, header: list[str], columns: list) -> None:
+    import numpy as np
+
+    try:
+        np.savetxt(path, np.column_stack(columns), delimiter=",", header=",".join(header), comments="", fmt="%.10g")
+    except OSError as exc:
+        _track_fail(f"cannot write {path}: {exc.strerror or exc}")
+
+
+@main.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--load", "loads", multiple=True, metavar="P@X",
+              help="Wheel load P (N, downward) at x (m), e.g. 70e3@60.3; repeat for several. "
+                   "Default: one 70 kN wheel above the sleeper nearest the track middle.")
+@click.option("--self-weight", is_flag=True, help="Add the track's own weight (run.gravity).")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write the rail deflection line (x, u) as CSV.")
+def static(file: str, loads: tuple[str, ...], self_weight: bool, output: str | None) -> None:
+    """Static rail deflection of the scenario's track under wheel loads."""
+    import numpy as np
+
+    from .track import static_deflection
+
+    system = _track_system(file)
+    gravity = _load(file).run.gravity if self_weight else 9.81
+    parsed = [_parse_load(s) for s in loads]
+    if not parsed:
+        parsed = [(float(system.sleeper_x[system.nearest_sleeper(system.length / 2)]), 70e3)]
+    try:
+        res = static_deflection(system, parsed, self_weight=self_weight, gravity=gravity)
+    except ValueError as exc:
+        _track_fail(str(exc))
+    for x, P in res.loads:
+        click.echo(f"load {P / 1e3:g} kN at x = {x:g} m: rail deflection {res.rail_at(x) * 1e3:.4f} mm")
+    click.echo(f"peak rail deflection {res.peak * 1e3:.4f} mm at x = {res.peak_x:g} m"
+               + (" (with the track's self-weight)" if self_weight else ""))
+    click.echo(f"sum of support reactions {res.total_reaction / 1e3:.4f} kN "
+               f"(applied {sum(P for _, P in res.loads) / 1e3:g} kN)")
+    if output:
+        x = np.linspace(0.0, system.length, 4 * system.n_elements + 1)
+        _write_csv(output, ["x_m", "rail_deflection_m"], [x, res.rail_at(x)])
+        click.echo(f"wrote {output}")
+
+
+@main.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--at", "at", default="sleeper", show_default=True, metavar="sleeper|midspan|X",
+              help="Force point for the sleeper/ballast columns: above the sleeper nearest the track middle, "
+                   "the mid-span after it, or x = X m (then also a rail column at X).")
+@click.option("--fmin", type=click.FloatRange(min=0, min_open=True), default=5.0, show_default=True, help="Hz")
+@click.option("--fmax", type=click.FloatRange(min=0, min_open=True), default=3000.0, show_default=True, help="Hz")
+@click.option("--n", "n", type=click.IntRange(min=3), default=400, show_default=True,
+              help="Number of log-spaced frequencies.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write the receptances as CSV.")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="Write a magnitude/phase figure (PNG).")
+def receptance(file: str, at: str, fmin: float, fmax: float, n: int, output: str | None,
+               plot_path: str | None) -> None:
+    """Track receptance u/F of the rail, sleeper and ballast (per rail)."""
+    import numpy as np
+
+    from .track import receptances, track_resonances
+
+    system = _track_system(file)
+    if fmax <= fmin:
+        _track_fail(f"--fmax ({fmax:g} Hz) must be greater than --fmin ({fmin:g} Hz)")
+    x_at = None
+    if at not in ("sleeper", "midspan"):
+        try:
+            x_at = float(at)
+            system.shape_functions(x_at)
+        except ValueError as exc:
+            _track_fail(f"--at {at!r}: " + (str(exc) if x_at is not None else "expected sleeper, midspan or x in m"))
+    k = system.nearest_sleeper(system.length / 2 if x_at is None else x_at)
+    xs = float(system.sleeper_x[k])
+    ls = system.track.sleeper_spacing
+    xm = xs + ls / 2 if k < len(system.sleeper_x) - 1 else xs - ls / 2
+    x_force = {"sleeper": xs, "midspan": xm}.get(at, x_at)
+    freqs = np.geomspace(fmin, fmax, n)
+    r_s, r_m, r_f = receptances(system, [xs, xm, x_force], freqs)
+    res = track_resonances(system, xs, fmin, fmax, n)
+
+    click.echo(f"point receptance above sleeper x = {xs:g} m and at mid-span x = {xm:g} m, {fmin:g}-{fmax:g} Hz")
+    lines = [("full-track resonance", res.full_track), ("sleeper/ballast resonance", res.sleeper_ballast),
+             ("pinned-pinned resonance (mid-span)", res.pinned_pinned),
+             ("mid-span anti-resonance", res.midspan_antiresonance),
+             ("anti-resonance above sleeper", res.sleeper_antiresonance)]
+    for name, f in lines:
+        click.echo(f"  {name:<36} " + (f"{f:8.1f} Hz" if f is not None else "     not found"))
+    click.echo(f"  {'pinned-pinned, EB formula':<36} {res.pinned_pinned_formula:8.1f} Hz")
+    click.echo(f"  {'static flexibility above sleeper':<36} {abs(r_s.rail[0]):.4e} m/N at {fmin:g} Hz")
+
+    if output:
+        def polar(z):
+            return [np.abs(z), np.degrees(np.angle(z))]
+
+        header = ["frequency_hz", "rail_sleeper_abs_m_per_n", "rail_sleeper_phase_deg",
+                  "rail_midspan_abs_m_per_n", "rail_midspan_phase_deg"]
+        columns = [freqs] + polar(r_s.rail) + polar(r_m.rail)
+        if x_at is not None:
+            header += ["rail_at_x_abs_m_per_n", "rail_at_x_phase_deg"]
+            columns += polar(r_f.rail)
+        header += ["sleeper_abs_m_per_n", "sleeper_phase_deg", "ballast_abs_m_per_n", "ballast_phase_deg"]
+        columns += polar(r_f.sleeper) + polar(r_f.ballast)
+        _write_csv(output, header, columns)
+        click.echo(f"wrote {output} (sleeper and ballast {r_f.sleeper_index} under a force at x = {x_force:g} m)")
+    if plot_path:
+        from .plot import plot_receptance
+
+        try:
+            plot_receptance(r_s, r_m, res, plot_path, title=f"Track receptance: {Path(file).name}")
+        except (OSError, ValueError) as exc:
+            _track_fail(f"cannot write {plot_path}: {exc}")
+        click.echo(f"wrote {plot_path}")
 
 
 # --- irregularity commands (profile) ---

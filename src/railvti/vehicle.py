@@ -1,0 +1,301 @@
+"""One vehicle in the half system: matrices, gravity, static wheel loads, natural modes.
+
+DOF ordering of one vehicle (``VehicleModel.dof_names`` lists them):
+
+====================  ===========================================================
+block                 coordinates
+====================  ===========================================================
+car body              ``Z_c`` (m), ``theta_c`` (rad), ``q_1 .. q_N`` (m)
+equipment             ``Z_e`` (m) of each *elastically* mounted item, in order
+bogies                ``Z_t1``, ``theta_t1``, ``Z_t2``, ``theta_t2`` (1 = front)
+wheelsets             ``Z_w1 .. Z_w4`` (1 = leading)
+====================  ===========================================================
+
+Every scenario value is a whole-vehicle value and is halved here (``docs/model.md``
+s.2), so natural frequencies are those of the whole vehicle and the reported forces are
+per wheel.  Downward is positive; a pitch angle is positive with the front end down.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from .carbody import CarBody
+from .scenario import Vehicle
+
+__all__ = ["VehicleModel", "build_vehicle", "Mode", "natural_modes", "vehicle_modes", "static_wheel_loads"]
+
+
+@dataclass(frozen=True)
+class VehicleModel:
+    """Assembled matrices of one vehicle (half system), see the module docstring for DOFs.
+
+    Attributes
+    ----------
+    params : Vehicle
+        The scenario's vehicle.
+    carbody : CarBody
+        The halved car body.
+    M, C, K : ndarray
+        Mass (kg), damping (N s/m) and stiffness (N/m) matrices, ``(n_dof, n_dof)``.
+    gravity : ndarray
+        Gravity load vector per unit g (kg), multiply by g for N.
+    dof_names : tuple of str
+    """
+
+    params: Vehicle
+    carbody: CarBody
+    M: np.ndarray = field(repr=False)
+    C: np.ndarray = field(repr=False)
+    K: np.ndarray = field(repr=False)
+    gravity: np.ndarray = field(repr=False)
+    dof_names: tuple[str, ...]
+    equipment_dof: tuple[int, ...]
+    bogie_dof: tuple[int, ...]
+    wheelset_dof: tuple[int, int, int, int]
+
+    @property
+    def n_dof(self) -> int:
+        """Number of DOFs of the vehicle."""
+        return self.M.shape[0]
+
+    @property
+    def carbody_dof(self) -> slice:
+        """Slice of the car body's generalised coordinates."""
+        return slice(0, self.carbody.n_dof)
+
+    def carbody_shape(self, xi) -> np.ndarray:
+        """Rows that give car body displacement at ``xi`` from the vehicle's DOF vector."""
+        phi = self.carbody.shape(xi)
+        out = np.zeros(phi.shape[:-1] + (self.n_dof,))
+        out[..., : self.carbody.n_dof] = phi
+        return out
+
+    def free_body(self, rigid_modes: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[str, ...]]:
+        """M, C, K and DOF names of the car body with its equipment alone, free–free.
+
+        The suspensions, bogies and wheelsets are left out; rigid equipment stays as point
+        masses, elastic equipment with its mount.  With ``rigid_modes=False`` the bounce and
+        pitch coordinates are dropped too (the body's bending modes and equipment only).
+        """
+        keep = list(range(self.carbody.n_dof)) + list(self.equipment_dof)
+        if not rigid_modes:
+            keep = keep[2:]
+        ix = np.ix_(keep, keep)
+        # the body part of K and C holds only modal and equipment-mount terms once the
+        # suspension links are removed, so rebuild it rather than slice the vehicle's K
+        Mb, Cb, Kb = _body_matrices(self.params, self.carbody)
+        return Mb[ix], Cb[ix], Kb[ix], tuple(self.dof_names[i] for i in keep)
+
+
+def _body_matrices(v: Vehicle, cb: CarBody):
+    """Car body + equipment matrices (half system); equipment DOFs follow the body's."""
+    elastic = [e for e in v.equipment if not e.rigid]
+    n = cb.n_dof + len(elastic)
+    M = np.zeros((n, n))
+    C = np.zeros((n, n))
+    K = np.zeros((n, n))
+    Mc, Cc, Kc = cb.matrices()
+    body = slice(0, cb.n_dof)
+    M[body, body] = Mc
+    C[body, body] = Cc
+    K[body, body] = Kc
+    k = cb.n_dof
+    for e in v.equipment:
+        phi = np.zeros(n)
+        phi[body] = cb.shape(e.position)
+        if e.rigid:
+            M += 0.5 * e.mass * np.outer(phi, phi)
+        else:
+            M[k, k] = 0.5 * e.mass
+            d = -phi
+            d[k] += 1.0
+            K += 0.5 * e.stiffness * np.outer(d, d)
+            C += 0.5 * (e.damping or 0.0) * np.outer(d, d)
+            k += 1
+    return M, C, K
+
+
+def _carbody(v: Vehicle) -> CarBody:
+    return CarBody(
+        mass=0.5 * v.carbody_mass,
+        pitch_inertia=0.5 * v.pitch_inertia,
+        length=v.carbody_length,
+        bending_stiffness=0.5 * (v.carbody_bending_stiffness or 0.0),
+        damping_ratios=v.damping_ratios,
+    )
+
+
+def build_vehicle(v: Vehicle) -> VehicleModel:
+    """Assemble one vehicle's M, C, K and gravity vector (half system).
+
+    Parameters
+    ----------
+    v : Vehicle
+        Whole-vehicle parameters from the scenario.
+
+    Returns
+    -------
+    VehicleModel
+    """
+    cb = _carbody(v)
+    Mb, Cb, Kb = _body_matrices(v, cb)
+    nb = Mb.shape[0]
+    n = nb + 8
+    M = np.zeros((n, n))
+    C = np.zeros((n, n))
+    K = np.zeros((n, n))
+    M[:nb, :nb], C[:nb, :nb], K[:nb, :nb] = Mb, Cb, Kb
+    bogie = (nb, nb + 1, nb + 2, nb + 3)
+    wheel = (nb + 4, nb + 5, nb + 6, nb + 7)
+    for j in range(2):
+        M[bogie[2 * j], bogie[2 * j]] = 0.5 * v.bogie_mass
+        M[bogie[2 * j + 1], bogie[2 * j + 1]] = 0.5 * v.bogie_pitch_inertia
+    for s in range(4):
+        M[wheel[s], wheel[s]] = 0.5 * v.wheelset_mass
+
+    def link(a: np.ndarray, b: np.ndarray, k: float, c: float) -> None:
+        d = a - b
+        K[...] += k * np.outer(d, d)
+        C[...] += c * np.outer(d, d)
+
+    xi_bogie = v.bogie_positions
+    for j in range(2):
+        top = np.zeros(n)
+        top[: cb.n_dof] = cb.shape(xi_bogie[j])
+        centre = np.zeros(n)
+        centre[bogie[2 * j]] = 1.0
+        link(top, centre, 0.5 * v.secondary_stiffness, 0.5 * v.secondary_damping)
+        for side, s in ((+1.0, 2 * j), (-1.0, 2 * j + 1)):
+            end = np.zeros(n)
+            end[bogie[2 * j]] = 1.0
+            end[bogie[2 * j + 1]] = side * v.wheelbase_half
+            ws = np.zeros(n)
+            ws[wheel[s]] = 1.0
+            link(end, ws, 0.5 * v.primary_stiffness, 0.5 * v.primary_damping)
+
+    grav = np.zeros(n)
+    grav[: cb.n_dof] = cb.gravity_load(1.0)
+    k = cb.n_dof
+    equipment_dof = []
+    for e in v.equipment:
+        if e.rigid:
+            grav[: cb.n_dof] += 0.5 * e.mass * cb.shape(e.position)
+        else:
+            grav[k] = 0.5 * e.mass
+            equipment_dof.append(k)
+            k += 1
+    for j in range(2):
+        grav[bogie[2 * j]] = 0.5 * v.bogie_mass
+    for s in range(4):
+        grav[wheel[s]] = 0.5 * v.wheelset_mass
+
+    names = ["carbody bounce", "carbody pitch"] + [f"carbody bending {i + 1}" for i in range(cb.n_modes)]
+    names += [f"equipment {i + 1}" for i, e in enumerate(v.equipment) if not e.rigid]
+    names += ["bogie 1 bounce", "bogie 1 pitch", "bogie 2 bounce", "bogie 2 pitch"]
+    names += [f"wheelset {s + 1}" for s in range(4)]
+    for A in (M, C, K):
+        A[...] = 0.5 * (A + A.T)
+    return VehicleModel(
+        params=v, carbody=cb, M=M, C=C, K=K, gravity=grav, dof_names=tuple(names),
+        equipment_dof=tuple(equipment_dof), bogie_dof=bogie, wheelset_dof=wheel,
+    )
+
+
+def static_wheel_loads(v: Vehicle, g: float = 9.81) -> np.ndarray:
+    """Static load of each wheel (half the axle load), N, wheelsets 1..4.
+
+    The vehicle is statically determinate: car body and equipment weight go to the two
+    secondary supports by the lever rule, each bogie shares its load equally between its
+    two wheelsets (the bogie centre lies midway), and each wheelset adds its own weight.
+    """
+    xi1, xi2 = v.bogie_positions
+    weights = [(v.carbody_mass, v.carbody_length / 2)] + [(e.mass, e.position) for e in v.equipment]
+    total = sum(m for m, _ in weights)
+    moment = sum(m * (xi - xi2) for m, xi in weights)
+    front = moment / (xi1 - xi2)
+    per_bogie = (front, total - front)
+    axle = [(per_bogie[j] + v.bogie_mass) / 2 + v.wheelset_mass for j in (0, 0, 1, 1)]
+    return 0.5 * g * np.array(axle)
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One natural mode: frequency (Hz, undamped ``|lambda| / 2 pi``), damping ratio, motion."""
+
+    frequency_hz: float
+    damping_ratio: float
+    motion: str
+    participation: tuple[tuple[str, float], ...] = ()
+
+
+def natural_modes(M: np.ndarray, C: np.ndarray, K: np.ndarray, names) -> list[Mode]:
+    """Damped natural modes of ``M x'' + C x' + K x = 0`` by the state-space eigenproblem.
+
+    Each mode's ``frequency_hz`` is ``|lambda| / (2 pi)`` and its damping ratio
+    ``-Re(lambda) / |lambda|``; its ``motion`` is the DOF holding the largest share of the
+    mode's kinetic energy ``Re(conj(x_i) (M x)_i)``.  Overdamped pairs (two real
+    eigenvalues with the same dominant DOF) are reported as one mode with damping ratio
+    >= 1; rigid-body (zero) eigenvalues are left out.
+    """
+    n = M.shape[0]
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ C]])
+    lam, vec = scipy.linalg.eig(A)
+    scale = np.max(np.abs(lam)) if lam.size else 1.0
+    modes: list[Mode] = []
+    real_by_motion: dict[str, list[float]] = {}
+
+    def share(x: np.ndarray):
+        e = np.real(np.conj(x) * (M @ x))
+        e = np.clip(e, 0.0, None)
+        e = e / e.sum() if e.sum() > 0 else e
+        order = np.argsort(e)[::-1]
+        return tuple((names[i], float(e[i])) for i in order[:3] if e[i] > 0.01)
+
+    for lam_i, x in zip(lam, vec.T):
+        mag = abs(lam_i)
+        if mag < 1e-6 * scale:
+            continue
+        part = share(x[:n])
+        if abs(lam_i.imag) > 1e-9 * mag:
+            if lam_i.imag < 0:
+                continue
+            modes.append(Mode(mag / (2 * np.pi), -lam_i.real / mag, part[0][0], part))
+        elif lam_i.real < 0:
+            real_by_motion.setdefault(part[0][0], []).append(lam_i.real)
+    for motion, roots in real_by_motion.items():
+        roots = sorted(roots)
+        for a, b in zip(roots[::2], roots[1::2]):
+            w = np.sqrt(a * b)
+            modes.append(Mode(w / (2 * np.pi), -(a + b) / (2 * w), motion, ((motion, 1.0),)))
+    modes.sort(key=lambda m: m.frequency_hz)
+    return modes
+
+
+def vehicle_modes(v: Vehicle) -> dict:
+    """Modal analysis of one vehicle standing on rigid rails (wheelsets fixed).
+
+    Returns
+    -------
+    dict
+        ``carbody_free_free_hz``: the bare car body's free–free bending frequencies;
+        ``carbody_with_equipment_free_free_hz``: the car body with its equipment, free–free,
+        without the rest of the vehicle; ``modes``: list of :class:`Mode` of the vehicle on
+        rigid rails, lowest first.
+    """
+    model = build_vehicle(v)
+    keep = [i for i in range(model.n_dof) if i not in model.wheelset_dof]
+    ix = np.ix_(keep, keep)
+    names = [model.dof_names[i] for i in keep]
+    modes = natural_modes(model.M[ix], model.C[ix], model.K[ix], names)
+    Mb, Cb, Kb, bnames = model.free_body(rigid_modes=True)
+    body = natural_modes(Mb, Cb, Kb, bnames) if len(bnames) else []
+    return {
+        "carbody_free_free_hz": model.carbody.frequencies_hz.tolist(),
+        "carbody_with_equipment_free_free_hz": [m.frequency_hz for m in body],
+        "modes": modes,
+    }
