@@ -1,0 +1,680 @@
+"""Ballasted track of one rail: the discrete support model (DSM) and the rigid track.
+
+:func:`build_track` assembles the DSM of ``docs/model.md`` s.4 into sparse, narrow-band
+matrices (:class:`TrackSystem`); :func:`static_deflection` solves it under static wheel
+loads; :func:`receptance` and :func:`track_resonances` give its frequency response to a
+harmonic force on the rail.  Units are SI; displacements and forces are positive downward.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+from scipy.optimize import minimize_scalar
+from scipy.signal import find_peaks
+
+from .scenario import Track
+
+__all__ = [
+    "TrackSystem",
+    "build_track",
+    "rail_element_matrices",
+    "StaticDeflection",
+    "static_deflection",
+    "Receptance",
+    "receptance",
+    "receptances",
+    "Resonances",
+    "track_resonances",
+    "pinned_pinned_frequency",
+]
+
+# A point this close outside [0, rail length] (m) counts as on the rail (round-off).
+_X_TOL = 1e-9
+
+
+def rail_element_matrices(EI: float, m: float, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Stiffness and consistent mass of one Hermite Euler–Bernoulli rail element.
+
+    Parameters
+    ----------
+    EI : float
+        Bending stiffness, N m^2.
+    m : float
+        Mass per length, kg/m.
+    h : float
+        Element length, m.
+
+    Returns
+    -------
+    Ke, Me : ndarray (4, 4)
+        In N/m (N, N m units per DOF pair) and kg, for DOFs ``[u_1, theta_1, u_2, theta_2]``.
+    """
+    Ke = EI / h**3 * np.array([
+        [12, 6 * h, -12, 6 * h],
+        [6 * h, 4 * h**2, -6 * h, 2 * h**2],
+        [-12, -6 * h, 12, -6 * h],
+        [6 * h, 2 * h**2, -6 * h, 4 * h**2],
+    ])
+    Me = m * h / 420 * np.array([
+        [156, 22 * h, 54, -13 * h],
+        [22 * h, 4 * h**2, 13 * h, -3 * h**2],
+        [54, 13 * h, 156, -22 * h],
+        [-13 * h, -3 * h**2, -22 * h, 4 * h**2],
+    ])
+    return Ke, Me
+
+
+def _hermite(e: np.ndarray, h: float) -> np.ndarray:
+    """Hermite shape vectors, shape ``e.shape + (4,)``, at local coordinates ``e`` in [0, 1]."""
+    e2, e3 = e * e, e * e * e
+    return np.stack([1 - 3 * e2 + 2 * e3, h * (e - 2 * e2 + e3), 3 * e2 - 2 * e3, h * (e3 - e2)], axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class TrackSystem:
+    """The assembled track of one rail.
+
+    DOF ordering (narrow band): rail nodes in order of x; for node ``i`` first ``u_i``
+    (rail deflection, m) and ``theta_i`` (rail slope du/dx, rad), then, if the node carries
+    sleeper ``k``, ``w_k`` (half-sleeper, m) and ``b_k`` (ballast mass, m).  With
+    ``epb = elements_per_bay`` the lower half-bandwidth is ``2 epb + 2`` (set by the
+    ballast shear spring ``b_k``–``b_(k+1)``; ``5`` for ``epb = 1``).
+
+    Attributes
+    ----------
+    track : Track
+        The parameters it was built from.
+    x_nodes : ndarray
+        Rail node positions, m (``i l_s / epb``).
+    element_length : float
+        Rail element length h, m (0 for the rigid track).
+    rail_u, rail_theta : ndarray of int
+        DOF index of the deflection and of the slope at each rail node.
+    sleeper_x : ndarray
+        Sleeper positions ``k l_s``, m.
+    sleeper_node : ndarray of int
+        Rail node index above each sleeper (``k epb``).
+    sleeper_dof, ballast_dof : ndarray of int
+        DOF index of ``w_k`` and ``b_k`` per sleeper.
+    M, C, K : scipy.sparse.csr_matrix
+        Symmetric mass (kg), damping (N s/m) and stiffness (N/m) matrices, ``n_dof`` square.
+        Zero sleeper or ballast masses leave zero diagonal entries in M.
+    bandwidth : int
+        Lower half-bandwidth of M, C and K together.
+
+    The rigid track (``track.model == "rigid"``) has no DOFs: empty arrays, 0 x 0
+    matrices, and a rail that does not move.
+    """
+
+    track: Track
+    x_nodes: np.ndarray
+    element_length: float
+    rail_u: np.ndarray
+    rail_theta: np.ndarray
+    sleeper_x: np.ndarray
+    sleeper_node: np.ndarray
+    sleeper_dof: np.ndarray
+    ballast_dof: np.ndarray
+    M: sp.csr_matrix
+    C: sp.csr_matrix
+    K: sp.csr_matrix
+    bandwidth: int
+
+    @property
+    def n_dof(self) -> int:
+        """Number of track DOFs."""
+        return self.K.shape[0]
+
+    @property
+    def rigid(self) -> bool:
+        """True for the rigid track (no DOFs)."""
+        return self.track.model == "rigid"
+
+    @property
+    def length(self) -> float:
+        """Rail length, m: ``n_bays l_s`` (DSM) or ``length`` (rigid)."""
+        return self.track.rail_length
+
+    @property
+    def n_elements(self) -> int:
+        """Number of rail elements."""
+        return max(len(self.x_nodes) - 1, 0)
+
+    # ----------------------------------------------------------------- matrices
+
+    def banded(self, A) -> np.ndarray:
+        """Lower banded form of a symmetric matrix with this DOF ordering.
+
+        Parameters
+        ----------
+        A : sparse or dense matrix (n_dof, n_dof)
+            Symmetric, e.g. ``K + a0 M + a1 C``; only its lower triangle is read.
+
+        Returns
+        -------
+        ndarray (bandwidth + 1, n_dof)
+            ``ab[i - j, j] = A[i, j]`` for ``i >= j``, the layout that
+            ``scipy.linalg.cholesky_banded(ab, lower=True)`` and
+            ``solveh_banded(ab, b, lower=True)`` take.
+        """
+        A = sp.coo_matrix(A)
+        keep = A.row >= A.col
+        d, j = A.row[keep] - A.col[keep], A.col[keep]
+        if d.size and d.max() > self.bandwidth:
+            raise ValueError(f"matrix has entries {d.max()} below the diagonal, outside the band "
+                             f"({self.bandwidth})")
+        ab = np.zeros((self.bandwidth + 1, self.n_dof), dtype=np.result_type(A.dtype, float))
+        np.add.at(ab, (d, j), A.data[keep])
+        return ab
+
+    def gravity_load(self, g: float = 9.81) -> np.ndarray:
+        """Track self-weight as a load vector, N (downward positive).
+
+        The rail's weight as the consistent load ``m_r g [h/2, h^2/12, h/2, -h^2/12]`` per
+        element, plus ``m_s g`` on each sleeper and ``m_b g`` on each ballast mass.
+
+        Parameters
+        ----------
+        g : float
+            Gravity, m/s^2.
+        """
+        F = np.zeros(self.n_dof)
+        if self.rigid:
+            return F
+        t, h = self.track, self.element_length
+        fe = t.rail_mass * g * np.array([h / 2, h * h / 12, h / 2, -h * h / 12])
+        np.add.at(F, self._element_dofs(), np.broadcast_to(fe, (self.n_elements, 4)))
+        F[self.sleeper_dof] += t.sleeper_mass * g
+        F[self.ballast_dof] += t.ballast_mass * g
+        return F
+
+    def _element_dofs(self) -> np.ndarray:
+        """DOFs ``[u_i, theta_i, u_(i+1), theta_(i+1)]`` of every element, shape (n_elements, 4)."""
+        u, th = self.rail_u, self.rail_theta
+        return np.stack([u[:-1], th[:-1], u[1:], th[1:]], axis=1)
+
+    # ----------------------------------------------------------------- points on the rail
+
+    def shape_functions(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """DOFs and Hermite shape vectors at rail positions ``x`` (vectorised :meth:`locate`).
+
+        Parameters
+        ----------
+        x : array_like
+            Positions along the track, m, within ``[0, length]``.
+
+        Returns
+        -------
+        dofs : ndarray of int (n, 4)
+        N : ndarray (n, 4)
+            Rail displacement at ``x[j]`` is ``N[j] . U[dofs[j]]``.  Shape (n, 0) for the
+            rigid track.
+        """
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        bad = (x < -_X_TOL) | (x > self.length + _X_TOL) | ~np.isfinite(x)
+        if bad.any():
+            raise ValueError(f"x = {x[bad][0]:g} m lies outside the track (0 .. {self.length:g} m)")
+        if self.rigid:
+            return np.zeros((x.size, 0), dtype=int), np.zeros((x.size, 0))
+        h = self.element_length
+        elem = np.clip(np.floor(x / h + 1e-9).astype(int), 0, self.n_elements - 1)
+        e = (x - self.x_nodes[elem]) / h
+        return self._element_dofs()[elem], _hermite(e, h)
+
+    def locate(self, x: float) -> tuple[int, np.ndarray, np.ndarray]:
+        """The rail element containing ``x``, its DOFs and the Hermite shape vector there.
+
+        A point on a node belongs to the element on its right, the last node to the last
+        element.  For the rigid track the element is 0 and ``dofs``, ``N`` are empty.
+
+        Parameters
+        ----------
+        x : float
+            Position along the track, m.
+
+        Returns
+        -------
+        element : int
+        dofs : ndarray of int (4,)
+            ``[u_i, theta_i, u_(i+1), theta_(i+1)]``.
+        N : ndarray (4,)
+            ``[1 - 3e^2 + 2e^3, h(e - 2e^2 + e^3), 3e^2 - 2e^3, h(-e^2 + e^3)]``,
+            ``e = (x - x_i) / h``.
+
+        Raises
+        ------
+        ValueError
+            If ``x`` lies outside ``[0, length]``.
+        """
+        dofs, N = self.shape_functions(x)
+        element = 0 if self.rigid else int(np.searchsorted(self.rail_u, dofs[0, 0]))
+        return element, dofs[0], N[0]
+
+    def rail_displacement(self, U: np.ndarray, x):
+        """Rail displacement at ``x`` (m, downward), from the DOF vector ``U``.
+
+        Parameters
+        ----------
+        U : ndarray (..., n_dof)
+            Track DOF vector (or a stack of them, e.g. one per time step).
+        x : float or array_like
+            Positions, m.
+
+        Returns
+        -------
+        float or ndarray
+            Shape ``U.shape[:-1] + np.shape(x)``; zeros for the rigid track.
+        """
+        U = np.asarray(U)
+        dofs, N = self.shape_functions(x)
+        out = np.einsum("...nj,nj->...n", U[..., dofs], N)
+        out = out.reshape(U.shape[:-1] + np.shape(x))
+        return out.item() if out.ndim == 0 else out
+
+    def point_load(self, x, P) -> np.ndarray:
+        """Load vector of vertical point forces ``P`` (N, downward) at ``x`` (m), through N.
+
+        ``x`` and ``P`` may be arrays of the same shape (the forces are summed).
+        """
+        dofs, N = self.shape_functions(x)
+        P = np.broadcast_to(np.asarray(P, dtype=float).ravel(), (dofs.shape[0],))
+        F = np.zeros(self.n_dof)
+        np.add.at(F, dofs, P[:, None] * N)
+        return F
+
+    def nearest_sleeper(self, x: float) -> int:
+        """Index of the sleeper nearest to ``x`` (m); the lower one on a tie."""
+        if self.rigid:
+            raise ValueError("the rigid track has no sleepers")
+        self.shape_functions(x)  # validates x
+        return int(np.clip(np.floor(x / self.track.sleeper_spacing + 0.5 - 1e-9), 0, len(self.sleeper_x) - 1))
+
+
+def _triplets(dofs: np.ndarray, blocks: np.ndarray):
+    """COO triplets of element blocks: ``dofs`` (ne, k) and ``blocks`` (ne, k, k) or (k, k)."""
+    ne, k = dofs.shape
+    rows = np.broadcast_to(dofs[:, :, None], (ne, k, k)).ravel()
+    cols = np.broadcast_to(dofs[:, None, :], (ne, k, k)).ravel()
+    return rows, cols, np.broadcast_to(blocks, (ne, k, k)).ravel()
+
+
+def _spring_triplets(a: np.ndarray, b: np.ndarray, value: float):
+    """COO triplets of springs (or dampers) ``value`` between DOFs ``a`` and ``b`` (-1: ground)."""
+    g = b < 0
+    rows, cols, vals = _triplets(np.stack([a[~g], b[~g]], axis=1), value * np.array([[1.0, -1.0], [-1.0, 1.0]]))
+    return np.r_[rows, a[g]], np.r_[cols, a[g]], np.r_[vals, np.full(int(g.sum()), float(value))]
+
+
+def _csr(n: int, parts) -> sp.csr_matrix:
+    rows, cols, vals = (np.concatenate(p) if p else np.zeros(0) for p in zip(*parts))
+    A = sp.coo_matrix((vals, (rows.astype(int), cols.astype(int))), shape=(n, n)).tocsr()
+    A.sum_duplicates()
+    return A
+
+
+def build_track(track: Track) -> TrackSystem:
+    """Assemble the track of one rail (``docs/model.md`` s.4).
+
+    Parameters
+    ----------
+    track : Track
+        ``model = "dsm"``: Hermite rail elements of length ``l_s / elements_per_bay``
+        (consistent mass, optional Rayleigh damping ``alpha M_rail + beta K_rail``, free
+        ends), rail pads ``(k_rs, c_rs)`` rail–sleeper, ballast ``(k_sb, c_sb)``
+        sleeper–ballast, subgrade ``(k_bs, c_bs)`` ballast–ground, ballast shear
+        ``(k_bb, c_bb)`` between neighbouring ballast masses.  Sleeper ``k`` lies under
+        node ``k elements_per_bay``.  ``model = "rigid"``: no DOFs.
+
+    Returns
+    -------
+    TrackSystem
+        See its docstring for the DOF ordering.
+    """
+    empty_i = np.zeros(0, dtype=int)
+    if track.model == "rigid":
+        Z = sp.csr_matrix((0, 0))
+        return TrackSystem(track, np.zeros(0), 0.0, empty_i, empty_i, np.zeros(0), empty_i, empty_i,
+                           empty_i, Z, Z.copy(), Z.copy(), 0)
+
+    epb, ls = track.elements_per_bay, track.sleeper_spacing
+    n_bays = track.n_bays
+    h = ls / epb
+    n_nodes = n_bays * epb + 1
+    node = np.arange(n_nodes)
+    carries = node % epb == 0
+    start = np.r_[0, np.cumsum(2 + 2 * carries)[:-1]]
+    n_dof = int(start[-1] + 2 + 2 * carries[-1])
+    rail_u, rail_theta = start, start + 1
+    sleeper_node = node[carries]
+    w, b = start[carries] + 2, start[carries] + 3
+
+    Ke, Me = rail_element_matrices(track.rail_bending_stiffness, track.rail_mass, h)
+    edofs = np.stack([rail_u[:-1], rail_theta[:-1], rail_u[1:], rail_theta[1:]], axis=1)
+    K_rail, M_rail = _csr(n_dof, [_triplets(edofs, Ke)]), _csr(n_dof, [_triplets(edofs, Me)])
+
+    ground = np.full(w.size, -1)
+    links = [  # (a, b, stiffness, damping)
+        (rail_u[sleeper_node], w, track.pad_stiffness, track.pad_damping),
+        (w, b, track.ballast_stiffness, track.ballast_damping),
+        (b, ground, track.subgrade_stiffness, track.subgrade_damping),
+        (b[:-1], b[1:], track.ballast_shear_stiffness, track.ballast_shear_damping),
+    ]
+    K = K_rail + _csr(n_dof, [_spring_triplets(a, c, k) for a, c, k, _ in links])
+    C = _csr(n_dof, [_spring_triplets(a, c, d) for a, c, _, d in links])
+    C = C + track.rail_damping_alpha * M_rail + track.rail_damping_beta * K_rail
+    masses = _csr(n_dof, [(np.r_[w, b], np.r_[w, b],
+                           np.r_[np.full(w.size, track.sleeper_mass), np.full(b.size, track.ballast_mass)])])
+    M = M_rail + masses
+
+    bandwidth = max(int(np.max(np.abs(A.tocoo().row - A.tocoo().col))) for A in (K, M, C) if A.nnz)
+    return TrackSystem(track, node * h, h, rail_u, rail_theta, sleeper_node * h, sleeper_node, w, b,
+                       sp.csr_matrix(M), sp.csr_matrix(C), sp.csr_matrix(K), bandwidth)
+
+
+def _system(track_or_system) -> TrackSystem:
+    system = track_or_system if isinstance(track_or_system, TrackSystem) else build_track(track_or_system)
+    if system.rigid:
+        raise ValueError("the rigid track has no track DOFs: it neither deflects nor has a receptance")
+    return system
+
+
+# --------------------------------------------------------------------------- static deflection
+
+
+@dataclass(frozen=True, eq=False)
+class StaticDeflection:
+    """The track's static response to vertical point loads.
+
+    Attributes
+    ----------
+    system : TrackSystem
+    loads : tuple of (x [m], P [N])
+    self_weight : bool
+        Whether the track's own weight was included.
+    U : ndarray (n_dof,)
+        All DOFs, m (slopes in rad).
+    x : ndarray
+        Rail node positions, m.
+    rail : ndarray
+        Rail deflection at the nodes, m (downward).
+    sleeper, ballast : ndarray
+        Sleeper and ballast displacement per sleeper, m.
+    reactions : ndarray
+        Subgrade force under each sleeper, ``k_bs b_k``, N (downward on the ground).
+    """
+
+    system: TrackSystem
+    loads: tuple[tuple[float, float], ...]
+    self_weight: bool
+    U: np.ndarray
+    x: np.ndarray
+    rail: np.ndarray
+    sleeper: np.ndarray
+    ballast: np.ndarray
+    reactions: np.ndarray
+
+    @property
+    def total_reaction(self) -> float:
+        """Sum of the subgrade reactions, N (= the sum of the loads, plus the track's weight)."""
+        return float(self.reactions.sum())
+
+    def rail_at(self, x):
+        """Rail deflection at any ``x`` (m, scalar or array), from the Hermite interpolation."""
+        return self.system.rail_displacement(self.U, x)
+
+    def _peak(self) -> tuple[float, float]:
+        xs = np.r_[self.x, [x for x, _ in self.loads]]
+        us = np.r_[self.rail, np.atleast_1d(self.rail_at([x for x, _ in self.loads])) if self.loads else []]
+        k = int(np.argmax(us))
+        return float(us[k]), float(xs[k])
+
+    @property
+    def peak(self) -> float:
+        """Largest downward rail deflection (over nodes and load points), m."""
+        return self._peak()[0]
+
+    @property
+    def peak_x(self) -> float:
+        """Where the largest rail deflection occurs, m."""
+        return self._peak()[1]
+
+
+def _check_loads(system: TrackSystem, loads) -> tuple[tuple[float, float], ...]:
+    out = tuple((float(x), float(P)) for x, P in loads)
+    for x, P in out:
+        if not math.isfinite(P):
+            raise ValueError(f"load at x = {x:g} m is not a finite number ({P!r})")
+        system.shape_functions(x)
+    return out
+
+
+def static_deflection(track_or_system, loads: Sequence[tuple[float, float]], self_weight: bool = False,
+                      gravity: float = 9.81) -> StaticDeflection:
+    """Static deflection of the DSM track under vertical point loads on the rail.
+
+    Solves ``K U = F`` by banded Cholesky factorisation.  By default the result is the
+    deflection due to the loads alone, measured from the track's own static sag; with
+    ``self_weight=True`` the track's weight (``TrackSystem.gravity_load``) is added, as in
+    the coupled simulation's static start.
+
+    Parameters
+    ----------
+    track_or_system : Track or TrackSystem
+    loads : sequence of (x, P)
+        Position (m) and downward force (N) of each load.
+    self_weight : bool
+        Include the track's self-weight.
+    gravity : float
+        m/s^2, used with ``self_weight``.
+
+    Returns
+    -------
+    StaticDeflection
+
+    Raises
+    ------
+    ValueError
+        For the rigid track, or a load outside the track.
+    """
+    system = _system(track_or_system)
+    loads = _check_loads(system, loads)
+    F = sum((system.point_load(x, P) for x, P in loads), np.zeros(system.n_dof))
+    if self_weight:
+        F = F + system.gravity_load(gravity)
+    U = sla.solveh_banded(system.banded(system.K), F, lower=True)
+    ballast = U[system.ballast_dof]
+    return StaticDeflection(system, loads, self_weight, U, system.x_nodes, U[system.rail_u],
+                            U[system.sleeper_dof], ballast, system.track.subgrade_stiffness * ballast)
+
+
+# --------------------------------------------------------------------------- receptance
+
+
+@dataclass(frozen=True, eq=False)
+class Receptance:
+    """Frequency response to a harmonic force ``F e^{i w t}`` on the rail at ``x_force``.
+
+    Attributes
+    ----------
+    x_force : float
+        Where the force acts, m.
+    frequencies : ndarray
+        Hz.
+    rail : ndarray of complex
+        Rail receptance u/F at the force point (point receptance), m/N.
+    sleeper, ballast : ndarray of complex
+        Transfer receptances w/F and b/F of the sleeper nearest ``x_force`` and its
+        ballast mass, m/N.
+    sleeper_index : int
+        That sleeper's index (at ``sleeper_index * l_s``).
+    """
+
+    x_force: float
+    frequencies: np.ndarray
+    rail: np.ndarray
+    sleeper: np.ndarray
+    ballast: np.ndarray
+    sleeper_index: int
+
+
+def _full_band(low: np.ndarray) -> np.ndarray:
+    """General banded form (``solve_banded((bw, bw), ...)``) of a symmetric lower band."""
+    bw = low.shape[0] - 1
+    ab = np.zeros((2 * bw + 1,) + low.shape[1:], dtype=low.dtype)
+    ab[bw:] = low
+    for d in range(1, bw + 1):
+        ab[bw - d, d:] = low[d, :-d]
+    return ab
+
+
+def _dynamic_solver(system: TrackSystem):
+    """A function ``solve(f, F)`` returning the complex response to load vectors ``F`` at f Hz."""
+    bw = system.bandwidth
+    Kb, Mb, Cb = (_full_band(system.banded(A)) for A in (system.K, system.M, system.C))
+
+    def solve(f: float, F: np.ndarray) -> np.ndarray:
+        w = 2 * np.pi * f
+        return sla.solve_banded((bw, bw), Kb - w * w * Mb + 1j * w * Cb, F, check_finite=False)
+
+    return solve
+
+
+def receptances(track_or_system, x_forces: Sequence[float], frequencies) -> tuple[Receptance, ...]:
+    """:func:`receptance` for several force positions in one sweep (one solve per frequency)."""
+    system = _system(track_or_system)
+    freqs = np.atleast_1d(np.asarray(frequencies, dtype=float))
+    xs = [float(x) for x in x_forces]
+    F = np.stack([system.point_load(x, 1.0) for x in xs], axis=1)
+    solve = _dynamic_solver(system)
+    U = np.array([solve(f, F) for f in freqs])
+    out = []
+    for j, x in enumerate(xs):
+        k = system.nearest_sleeper(x)
+        out.append(Receptance(x, freqs, system.rail_displacement(U[:, :, j], x),
+                              U[:, system.sleeper_dof[k], j], U[:, system.ballast_dof[k], j], k))
+    return tuple(out)
+
+
+def receptance(track_or_system, x_force: float, frequencies) -> Receptance:
+    """Receptance of the track to a harmonic vertical force on the rail at ``x_force``.
+
+    Solves ``(K - w^2 M + i w C) U = F`` (banded complex LU) at each frequency, for a unit
+    force at ``x_force`` applied through the Hermite shape functions.
+
+    Parameters
+    ----------
+    track_or_system : Track or TrackSystem
+    x_force : float
+        Force position, m.
+    frequencies : array_like
+        Hz (> 0 for a meaningful damped response; 0 gives the static flexibility).
+
+    Returns
+    -------
+    Receptance
+    """
+    return receptances(track_or_system, [x_force], frequencies)[0]
+
+
+def pinned_pinned_frequency(track: Track) -> float:
+    """Pinned–pinned frequency of an Euler–Bernoulli rail, ``(pi/l_s)^2 sqrt(EI/m_r) / (2 pi)``, Hz."""
+    return (math.pi / track.sleeper_spacing) ** 2 * math.sqrt(track.rail_bending_stiffness / track.rail_mass) \
+        / (2 * math.pi)
+
+
+@dataclass(frozen=True)
+class Resonances:
+    """The characteristic frequencies of a ballasted track's receptance, Hz (None: not found).
+
+    Attributes
+    ----------
+    full_track : float or None
+        The lowest peak of the point receptance above a sleeper: the whole track (rail,
+        sleepers and ballast, in phase) bouncing on the subgrade.
+    sleeper_ballast : float or None
+        The next peak above a sleeper: the sleepers vibrating between the pads and the
+        ballast (ballast in anti-phase).  None without sleeper/ballast masses.
+    pinned_pinned : float or None
+        The peak of the mid-span point receptance where the rail bends in waves of length
+        ``2 l_s`` with nodes at the sleepers, like a beam pinned at every sleeper.
+    pinned_pinned_formula : float
+        ``(pi/l_s)^2 sqrt(EI/m_r) / (2 pi)``, for reference.
+    midspan_antiresonance : float or None
+        The dip of the mid-span point receptance just below its pinned–pinned peak (the
+        nearest mid-span minimum below ``pinned_pinned``).
+    sleeper_antiresonance : float or None
+        The dip of the point receptance above the sleeper just above the pinned–pinned
+        frequency: the pinned–pinned wave has a node at the sleeper.
+    x_sleeper, x_midspan : float
+        Where the two point receptances were taken, m.
+    """
+
+    full_track: float | None
+    sleeper_ballast: float | None
+    pinned_pinned: float | None
+    pinned_pinned_formula: float
+    midspan_antiresonance: float | None
+    sleeper_antiresonance: float | None
+    x_sleeper: float
+    x_midspan: float
+
+
+def _extrema(system: TrackSystem, x: float, freqs: np.ndarray, mag: np.ndarray, sign: float) -> list[float]:
+    """Local maxima (sign=+1) or minima (-1) of |u/F| at ``x``, refined between grid points."""
+    idx, _ = find_peaks(sign * np.log(mag))
+    F = system.point_load(x, 1.0)
+    solve = _dynamic_solver(system)
+
+    def objective(logf):
+        return -sign * np.log(abs(system.rail_displacement(solve(np.exp(logf), F), x)))
+
+    return [float(np.exp(minimize_scalar(objective, bounds=(np.log(freqs[i - 1]), np.log(freqs[i + 1])),
+                                         method="bounded", options={"xatol": 1e-7}).x)) for i in idx]
+
+
+def track_resonances(track_or_system, x_sleeper: float | None = None, fmin: float = 5.0, fmax: float = 3000.0,
+                     n: int = 400) -> Resonances:
+    """Find the full-track, sleeper/ballast and pinned–pinned resonances and the dips.
+
+    The point receptances above sleeper ``x_sleeper`` (default: the sleeper nearest the
+    track middle) and at the mid-span next to it are swept over ``n`` log-spaced
+    frequencies in ``[fmin, fmax]`` Hz; each extremum is then refined (to 1e-7 in ln f)
+    by direct solves.  The pinned–pinned resonance is the mid-span peak at which the
+    mid-span receptance most exceeds the one above the sleeper; the sleeper peaks below
+    0.8 of it are the full-track and the sleeper/ballast resonance.  See
+    :class:`Resonances` for the physics of each.
+
+    Returns
+    -------
+    Resonances
+    """
+    system = _system(track_or_system)
+    t = system.track
+    if x_sleeper is None:
+        x_sleeper = system.length / 2
+    k = system.nearest_sleeper(x_sleeper)
+    xs = float(system.sleeper_x[k])
+    xm = xs + t.sleeper_spacing / 2 if k < len(system.sleeper_x) - 1 else xs - t.sleeper_spacing / 2
+    freqs = np.geomspace(fmin, fmax, n)
+    r_s, r_m = receptances(system, [xs, xm], freqs)
+    mag_s, mag_m = np.abs(r_s.rail), np.abs(r_m.rail)
+
+    ratio = mag_m / mag_s
+    pp = max(_extrema(system, xm, freqs, mag_m, +1.0), key=lambda f: np.interp(f, freqs, ratio), default=None)
+    below = [f for f in _extrema(system, xs, freqs, mag_s, +1.0) if pp is None or f < 0.8 * pp]
+    full = below[0] if below else None
+    has_masses = t.sleeper_mass > 0 or t.ballast_mass > 0
+    sb = below[1] if has_masses and len(below) > 1 else None
+    dips_m = [f for f in _extrema(system, xm, freqs, mag_m, -1.0)
+              if (full is None or f > full) and (pp is None or f < pp)]
+    dip_m = max(dips_m) if pp is not None and dips_m else None
+    dip_s = None
+    if pp is not None:
+        dip_s = next((f for f in _extrema(system, xs, freqs, mag_s, -1.0) if f > 0.9 * pp), None)
+    return Resonances(full, sb, pp, pinned_pinned_frequency(t), dip_m, dip_s, xs, float(xm))
