@@ -329,6 +329,10 @@ def receptance(file: str, at: str, fmin: float, fmax: float, n: int, output: str
     if plot_path:
         from .plot import plot_receptance
 
+        marks = [f for f in (res.full_track, res.sleeper_ballast, res.pinned_pinned, res.midspan_antiresonance,
+                             res.sleeper_antiresonance) if f is not None]
+        fine = np.unique(np.r_[freqs, [g for f in marks for g in np.geomspace(0.97 * f, 1.03 * f, 61)]])
+        r_s, r_m = receptances(system, [xs, xm], fine[(fine >= fmin) & (fine <= fmax)])
         try:
             plot_receptance(r_s, r_m, res, plot_path, title=f"Track receptance: {Path(file).name}")
         except (OSError, ValueError) as exc:
