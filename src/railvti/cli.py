@@ -343,5 +343,57 @@ def receptance(file: str, at: str, fmin: float, fmax: float, n: int, output: str
 # --- irregularity commands (profile) ---
 
 
+@main.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "csv_path", type=click.Path(dir_okay=False), default=None,
+              help="CSV file for x_m, r_m (default: standard output).")
+@click.option("--plot", "png_path", type=click.Path(dir_okay=False), default=None,
+              help="PNG figure: r(x) and its PSD against each psd item's target spectrum.")
+@click.option("--dx", type=float, default=0.05, show_default=True, help="Sample spacing in m.")
+def profile(file: str, csv_path: str | None, png_path: str | None, dx: float) -> None:
+    """Write the summed irregularity r(x) of scenario FILE along the track (0 .. length)."""
+    import math
+
+    import numpy as np
+
+    from .irregularity import ProfileError, build_profile
+
+    if not (math.isfinite(dx) and dx > 0):
+        raise click.BadParameter(f"must be > 0 m, got {dx:g}", param_hint="--dx")
+    scenario = _load(file)
+    length = scenario.track.rail_length
+    try:
+        prof = build_profile(scenario.irregularity)
+    except ProfileError as exc:
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(EXIT_INVALID)
+    lo, hi = max(0.0, prof.covered[0]), min(length, prof.covered[1])
+    if lo > 0.0 or hi < length:
+        click.echo(f"warning: {prof.coverage_problem(0.0, length)}; writing x = {lo:g} .. {hi:g} m only", err=True)
+    if hi < lo:
+        click.echo("error: the measured profiles do not overlap the track", err=True)
+        sys.exit(EXIT_INVALID)
+    x0 = math.ceil(lo / dx - 1e-9) * dx
+    n = int(math.floor((hi - x0) / dx + 1e-9)) + 1
+    x = x0 + dx * np.arange(n)
+    r = prof.on_grid(x0, dx, n)
+    if not scenario.irregularity:
+        click.echo("warning: the scenario has no [[irregularity]]: r = 0", err=True)
+    lines = "".join(f"{xi:.10g},{ri:.12g}\n" for xi, ri in zip(x, r))
+    try:
+        if csv_path is None:
+            click.echo("x_m,r_m\n" + lines, nl=False)
+        else:
+            Path(csv_path).write_text("x_m,r_m\n" + lines, encoding="utf-8")
+        if png_path is not None:
+            from ._plot_profile import plot_profile
+
+            plot_profile(x, r, prof.psd_items, png_path, title=scenario.name)
+    except OSError as exc:
+        click.echo(f"error: cannot write {exc.filename}: {exc.strerror}", err=True)
+        sys.exit(EXIT_INVALID)
+
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -1,0 +1,477 @@
+"""Vertical track irregularities r(x): spectra, random and measured profiles.
+
+``r(x)`` is the downward deviation of the rail surface from its nominal level in m (a dip
+is positive, ``docs/model.md`` s.1), a function of the track coordinate ``x`` in m.  A
+scenario's ``[[irregularity]]`` items (``docs/scenario.md``) are summed by
+:func:`build_profile` into one immutable :class:`Profile`:
+
+- ``harmonic``: ``amplitude * sin(2 pi (x - start) / wavelength)`` on ``[start, end]``;
+- ``cosine_dip``: ``depth / 2 * (1 - cos(2 pi (x - position) / length))`` on
+  ``[position, position + length]``;
+- ``psd``: harmonic superposition of a one-sided PSD (:func:`spectrum`), exactly the
+  algorithm of scenario.md, so that a seed gives the same profile everywhere;
+- ``profile``: a measured CSV (x [m], r [m]) interpolated by a not-a-knot cubic spline.
+
+Spatial angular frequency ``Omega`` is in rad/m; PSDs are one-sided in m^2/(rad/m).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from .scenario import SPECTRA, CosineDip, Harmonic, ProfileIrregularity, PsdIrregularity
+
+__all__ = [
+    "SPECTRA",
+    "ProfileError",
+    "spectrum",
+    "spectrum_variance",
+    "psd_components",
+    "read_profile_csv",
+    "Profile",
+    "build_profile",
+]
+
+
+class ProfileError(ValueError):
+    """An irregularity that cannot be built or evaluated (names the file where there is one)."""
+
+
+# --------------------------------------------------------------------------- spectra
+
+#: German high-speed spectra (vertical profile): A_v [m^2 rad/m], Omega_c, Omega_r [rad/m].
+_GERMAN = {
+    "german-low": (4.032e-7, 0.8246, 0.0206),
+    "german-high": (1.080e-6, 0.8246, 0.0206),
+}
+#: US FRA classes (vertical profile): A_v in cm^2 rad/m; k = 0.25, Omega_c = 0.8245 rad/m.
+_FRA_AV = {1: 1.2107, 2: 1.0181, 3: 0.6816, 4: 0.5376, 5: 0.2095, 6: 0.0339}
+_FRA_K = 0.25
+_FRA_OMEGA_C = 0.8245
+#: TB/T 3352-2014 ballastless track, vertical profile: S(n) = A_i / n^k_i in mm^2/(1/m),
+#: n in 1/m, segments split at the breakpoints, defined on 0.005 <= n <= 0.5 (2-200 m).
+_CHINA_BREAKS = (0.0187, 0.0474, 0.1533)
+_CHINA_A = (1.0544e-5, 3.5588e-3, 1.9784e-2, 3.9488e-4)
+_CHINA_K = (3.3891, 1.9271, 1.3643, 3.4516)
+_CHINA_RANGE = (0.005, 0.5)
+
+Spectrum = Callable[[np.ndarray], np.ndarray]
+
+
+def _german(a_v: float, omega_c: float, omega_r: float) -> Spectrum:
+    def s(omega):
+        w2 = np.square(np.asarray(omega, dtype=float))
+        return a_v * omega_c**2 / ((w2 + omega_r**2) * (w2 + omega_c**2))
+
+    return s
+
+
+def _fra(a_v_cm2: float) -> Spectrum:
+    a_v = a_v_cm2 * 1e-4  # cm^2 rad/m -> m^2 rad/m
+
+    def s(omega):
+        w2 = np.square(np.asarray(omega, dtype=float))
+        with np.errstate(divide="ignore"):
+            return _FRA_K * a_v * _FRA_OMEGA_C**2 / (w2 * (w2 + _FRA_OMEGA_C**2))
+
+    return s
+
+
+def _china(omega):
+    n = np.asarray(omega, dtype=float) / (2.0 * math.pi)
+    seg = np.searchsorted(_CHINA_BREAKS, n, side="right")
+    a = np.take(_CHINA_A, seg)
+    k = np.take(_CHINA_K, seg)
+    inside = (n >= _CHINA_RANGE[0]) & (n <= _CHINA_RANGE[1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s_n = np.where(inside, a / np.where(inside, n, 1.0) ** k, 0.0)  # mm^2/(1/m)
+    return s_n / (2.0 * math.pi) * 1e-6
+
+
+def spectrum(name: str) -> Spectrum:
+    """One-sided vertical-profile PSD ``S(Omega)`` of a named track spectrum.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`SPECTRA`: ``german-low``, ``german-high`` (German high-speed, low /
+        high interference), ``fra-1`` .. ``fra-6`` (US FRA track classes) or
+        ``china-ballastless`` (TB/T 3352-2014, vertical profile).
+
+    Returns
+    -------
+    callable
+        ``S(Omega)``: vectorised, ``Omega`` in rad/m, result in m^2/(rad/m).  The German
+        and FRA laws hold at any ``Omega > 0``; the Chinese law is zero outside
+        ``0.005 <= Omega / (2 pi) <= 0.5`` 1/m (wavelengths 2-200 m).
+
+    Raises
+    ------
+    ValueError
+        For an unknown name.
+
+    Notes
+    -----
+    German: ``A_v Omega_c^2 / ((Omega^2 + Omega_r^2)(Omega^2 + Omega_c^2))``;
+    FRA: ``k A_v Omega_c^2 / (Omega^2 (Omega^2 + Omega_c^2))``, ``k = 0.25``,
+    ``Omega_c = 0.8245`` rad/m, ``A_v`` in cm^2 rad/m times 1e-4; Chinese:
+    ``S(Omega) = S(n) / (2 pi) * 1e-6``, ``n = Omega / (2 pi)``, ``S(n) = A_i / n^k_i``
+    in mm^2/(1/m).  Constants: reference-data s.4.
+    """
+    if name in _GERMAN:
+        return _german(*_GERMAN[name])
+    if name.startswith("fra-") and name[4:].isdigit() and int(name[4:]) in _FRA_AV:
+        return _fra(_FRA_AV[int(name[4:])])
+    if name == "china-ballastless":
+        return _china
+    raise ValueError(f"unknown spectrum {name!r}; known: {', '.join(SPECTRA)}")
+
+
+def spectrum_variance(name: str, wavelength_min: float, wavelength_max: float) -> float:
+    """``integral S dOmega`` over the band ``2 pi / wavelength_max .. 2 pi / wavelength_min``, m^2.
+
+    The variance of a profile synthesised from the band (adaptive quadrature; the Chinese
+    law is integrated segment by segment).
+    """
+    from scipy.integrate import quad
+
+    lo, hi = 2 * math.pi / wavelength_max, 2 * math.pi / wavelength_min
+    s = spectrum(name)
+    points = [lo, hi]
+    if name == "china-ballastless":
+        points += [2 * math.pi * n for n in (*_CHINA_BREAKS, *_CHINA_RANGE)]
+    points = sorted(p for p in set(points) if lo <= p <= hi)
+    return sum(quad(lambda w: float(s(w)), a, b, limit=200, epsabs=0, epsrel=1e-10)[0]
+               for a, b in zip(points[:-1], points[1:]))
+
+
+def psd_components(item: PsdIrregularity) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The harmonic components of a ``psd`` irregularity (scenario.md, exactly).
+
+    Returns
+    -------
+    omega, amplitude, phase : ndarray
+        ``Omega_k = Omega_min + (k - 1/2) dOmega`` [rad/m], ``sqrt(2 S(Omega_k) dOmega)``
+        [m] and ``phi_k = default_rng(seed).uniform(0, 2 pi, components)`` [rad], so that
+        ``r(x) = sum_k amplitude_k cos(Omega_k x + phi_k)``.
+    """
+    n = item.components
+    omega_min = 2 * math.pi / item.wavelength_max
+    omega_max = 2 * math.pi / item.wavelength_min
+    d_omega = (omega_max - omega_min) / n
+    omega = omega_min + (np.arange(1, n + 1) - 0.5) * d_omega
+    amplitude = np.sqrt(2.0 * spectrum(item.spectrum)(omega) * d_omega)
+    phase = np.random.default_rng(item.seed).uniform(0, 2 * math.pi, n)
+    return omega, amplitude, phase
+
+
+# --------------------------------------------------------------------------- cosine sums
+
+_BLOCK = 512  # samples per block of on_grid; the block start is evaluated directly
+
+
+def _cos_sum(omega, amp, phase, x):
+    """``sum_k amp_k cos(omega_k x + phase_k)`` at each ``x`` (direct, chunked)."""
+    x = np.asarray(x, dtype=float)
+    flat = x.ravel()
+    out = np.empty(flat.shape)
+    step = max(1, (1 << 21) // max(1, omega.size))
+    for i in range(0, flat.size, step):
+        xs = flat[i:i + step]
+        out[i:i + step] = np.cos(np.multiply.outer(xs, omega) + phase) @ amp
+    return out.reshape(x.shape)
+
+
+def _cos_sum_on_grid(omega, amp, phase, x0, h, n):
+    """``_cos_sum`` at ``x0 + k h``, ``k = 0 .. n-1``, for each start in 1-D ``x0``.
+
+    Blocks of ``_BLOCK`` samples: the phasor at each block start, ``amp e^{i(omega x_b +
+    phase)}``, is evaluated directly, the phasor increments ``e^{i omega m h}`` once, and a
+    block is the real part of their product, one matrix product for many blocks.  No
+    recurrence, so the rounding error does not grow along the track.
+    """
+    x0 = np.atleast_1d(np.asarray(x0, dtype=float))
+    n_blocks = -(-n // _BLOCK)
+    m = np.arange(_BLOCK) * h
+    inc = np.multiply.outer(m, omega)                       # (B, N)
+    z = np.concatenate([np.cos(inc), -np.sin(inc)], axis=1)  # Re(e^{i a} c) = cos a Re c - sin a Im c
+    starts = (x0[:, None] + (np.arange(n_blocks) * _BLOCK * h)[None, :]).ravel()
+    out = np.empty((starts.size, _BLOCK))
+    step = max(1, (1 << 21) // max(1, omega.size))
+    for i in range(0, starts.size, step):
+        theta = np.multiply.outer(omega, starts[i:i + step]) + phase[:, None]  # (N, c)
+        c = np.concatenate([amp[:, None] * np.cos(theta), amp[:, None] * np.sin(theta)], axis=0)
+        out[i:i + step] = (z @ c).T
+    return out.reshape(x0.size, n_blocks * _BLOCK)[:, :n]
+
+
+# --------------------------------------------------------------------------- measured profiles
+
+
+def read_profile_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """Read a measured profile: CSV with columns x [m], r [m].
+
+    Blank lines and lines starting with ``#`` are skipped, and so is the first other line
+    when it is not numeric (a header).  Columns are separated by commas (or white space).
+    Rows are sorted by x.
+
+    Returns
+    -------
+    x, r : ndarray
+        Strictly increasing positions [m] and the irregularity there [m].
+
+    Raises
+    ------
+    ProfileError
+        If the file cannot be read, a line is not two numbers, a value is not finite,
+        fewer than 2 rows remain, or an x is repeated; the message names the file and the
+        line.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProfileError(f"{path}: cannot read the measured profile: {getattr(exc, 'strerror', None) or exc}") from None
+    rows, lines, seen_first = [], [], False
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        parts = [p.strip() for p in (line.split(",") if "," in line else line.split())]
+        try:
+            values = [float(p) for p in parts]
+        except ValueError:
+            if not seen_first:  # a header line
+                seen_first = True
+                continue
+            raise ProfileError(f"{path}: line {lineno}: not numeric: {raw.strip()!r} "
+                               "(expected two numbers: x [m], r [m])") from None
+        seen_first = True
+        if len(values) != 2:
+            raise ProfileError(f"{path}: line {lineno}: {len(values)} columns, expected 2 (x [m], r [m])")
+        if not all(math.isfinite(v) for v in values):
+            raise ProfileError(f"{path}: line {lineno}: values must be finite: {raw.strip()!r}")
+        rows.append(values)
+        lines.append(lineno)
+    if len(rows) < 2:
+        raise ProfileError(f"{path}: a measured profile needs at least 2 rows of x [m], r [m], found {len(rows)}")
+    data = np.array(rows)
+    order = np.argsort(data[:, 0], kind="stable")
+    x, r, line_of = data[order, 0], data[order, 1], np.asarray(lines)[order]
+    same = np.flatnonzero(np.diff(x) == 0)
+    if same.size:
+        i = same[0]
+        a, b = sorted((line_of[i], line_of[i + 1]))
+        raise ProfileError(f"{path}: line {b}: x = {x[i]:g} m repeats line {a} (each x must appear once)")
+    return x, r
+
+
+# --------------------------------------------------------------------------- the profile
+
+
+def _window(x, lo, hi):
+    return (x >= lo) & (x <= hi)
+
+
+@dataclass(frozen=True)
+class _Measured:
+    file: str
+    x_min: float
+    x_max: float
+    spline: CubicSpline
+
+    def __call__(self, x, derivative):
+        x = np.asarray(x, dtype=float)
+        if x.size and (x.min() < self.x_min or x.max() > self.x_max):
+            raise ProfileError(f"{self.file}: the measured profile covers x = {self.x_min:g} .. {self.x_max:g} m, "
+                               f"asked for {x.min():g} .. {x.max():g} m")
+        return self.spline(x, derivative)
+
+
+def _harmonic(item: Harmonic, x, derivative):
+    k = 2 * math.pi / item.wavelength
+    arg = k * (x - item.start)
+    val = item.amplitude * (np.sin(arg) if derivative == 0 else k * np.cos(arg))
+    return np.where(_window(x, item.start, item.end), val, 0.0)
+
+
+def _cosine_dip(item: CosineDip, x, derivative):
+    k = 2 * math.pi / item.length
+    arg = k * (x - item.position)
+    val = item.depth / 2 * ((1 - np.cos(arg)) if derivative == 0 else k * np.sin(arg))
+    return np.where(_window(x, item.position, item.position + item.length), val, 0.0)
+
+
+@dataclass(frozen=True)
+class Profile:
+    """The summed vertical irregularity ``r(x)`` of a scenario [m, positive down].
+
+    Build it with :func:`build_profile`.  Call it as ``profile(x)`` (vectorised, ``x`` in
+    m); :meth:`on_grid` evaluates it fast on the equally spaced wheel positions of a run.
+
+    Attributes
+    ----------
+    items : tuple
+        The scenario's irregularity items, in order.
+    omega, amplitude, phase : ndarray
+        All ``psd`` components together (rad/m, m, rad): ``sum amplitude cos(omega x + phase)``.
+    measured : tuple
+        The measured profiles: objects with ``file``, ``x_min``, ``x_max`` (m).
+    """
+
+    items: tuple = ()
+    omega: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    amplitude: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    phase: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    measured: tuple = ()
+
+    @property
+    def psd_items(self) -> tuple[PsdIrregularity, ...]:
+        """The ``psd`` items (for plotting their target spectra)."""
+        return tuple(i for i in self.items if isinstance(i, PsdIrregularity))
+
+    def _psd(self, derivative):
+        if derivative == 0:
+            return self.omega, self.amplitude, self.phase
+        # d/dx cos(W x + p) = W cos(W x + p + pi/2)
+        return self.omega, self.amplitude * self.omega, self.phase + math.pi / 2
+
+    def _shapes(self, x, derivative):
+        out = np.zeros(np.shape(x))
+        for item in self.items:
+            if isinstance(item, Harmonic):
+                out += _harmonic(item, x, derivative)
+            elif isinstance(item, CosineDip):
+                out += _cosine_dip(item, x, derivative)
+        for m in self.measured:
+            out += m(x, derivative)
+        return out
+
+    def __call__(self, x, derivative: int = 0) -> np.ndarray:
+        """``r(x)`` in m (or ``dr/dx`` with ``derivative=1``) at track positions ``x`` [m].
+
+        Raises
+        ------
+        ProfileError
+            If ``x`` leaves a measured profile (see :meth:`coverage_problem`).
+        """
+        _check_derivative(derivative)
+        x = np.asarray(x, dtype=float)
+        out = self._shapes(x, derivative)
+        if self.omega.size:
+            out += _cos_sum(*self._psd(derivative), x)
+        return out
+
+    def on_grid(self, x0, h: float, n: int, derivative: int = 0) -> np.ndarray:
+        """``r`` at the equally spaced positions ``x0 + k h``, ``k = 0 .. n-1``.
+
+        Parameters
+        ----------
+        x0 : float or 1-D array
+            First position(s) in m, e.g. each wheel's position at step 0.
+        h : float
+            Spacing in m (``v dt`` for the wheel positions of a run).
+        n : int
+            Number of samples (``n_steps + 1`` for steps 0 .. n_steps).
+        derivative : {0, 1}
+            ``r`` (m) or ``dr/dx`` (-).
+
+        Returns
+        -------
+        ndarray
+            Shape ``(n,)`` for a scalar ``x0``, ``(len(x0), n)`` otherwise.
+
+        Notes
+        -----
+        The random (``psd``) part is evaluated in blocks of 512 samples: each block start
+        directly, the rest by exact phasor increments, as one matrix product (BLAS).  It
+        agrees with direct evaluation to rounding (~1e-13 relative for x up to a few km),
+        and takes about a second for 1e6 samples of 2048 components (docs/irregularity.md).
+        """
+        _check_derivative(derivative)
+        n = int(n)
+        if n < 0:
+            raise ValueError(f"n must be >= 0, got {n}")
+        scalar = np.ndim(x0) == 0
+        x0 = np.atleast_1d(np.asarray(x0, dtype=float))
+        x = x0[:, None] + h * np.arange(n)[None, :]
+        out = self._shapes(x, derivative)
+        if self.omega.size and n:
+            out += _cos_sum_on_grid(*self._psd(derivative), x0, h, n)
+        return out[0] if scalar else out
+
+    def coverage_problem(self, x_min: float, x_max: float) -> str | None:
+        """Why the profile cannot be evaluated on ``[x_min, x_max]`` (m), or None if it can.
+
+        Only measured (``profile``) items have a limited range; the message names each file
+        that does not cover the range, with the range it does cover.
+        """
+        problems = [f"{m.file}: the measured profile covers x = {m.x_min:g} .. {m.x_max:g} m, but the wheels "
+                    f"run over {x_min:g} .. {x_max:g} m" for m in self.measured
+                    if x_min < m.x_min or x_max > m.x_max]
+        return "\n".join(problems) or None
+
+    def check_coverage(self, x_min: float, x_max: float) -> None:
+        """Raise :class:`ProfileError` with :meth:`coverage_problem`'s message, if any."""
+        problem = self.coverage_problem(x_min, x_max)
+        if problem:
+            raise ProfileError(problem)
+
+    @property
+    def covered(self) -> tuple[float, float]:
+        """The range of x (m) where the profile is defined (infinite without measured items)."""
+        lo = max((m.x_min for m in self.measured), default=-math.inf)
+        hi = min((m.x_max for m in self.measured), default=math.inf)
+        return lo, hi
+
+
+def _check_derivative(derivative):
+    if derivative not in (0, 1):
+        raise ValueError(f"derivative must be 0 or 1, got {derivative!r}")
+
+
+def _frozen(a):
+    a = np.ascontiguousarray(a, dtype=float)
+    a.flags.writeable = False
+    return a
+
+
+def build_profile(items: Iterable) -> Profile:
+    """Sum a scenario's irregularity items into one :class:`Profile`.
+
+    Parameters
+    ----------
+    items : iterable of Harmonic, CosineDip, PsdIrregularity, ProfileIrregularity
+        Usually ``scenario.irregularity``; profile files are absolute paths after loading.
+
+    Raises
+    ------
+    ProfileError
+        If a measured profile cannot be read (the message names the file and the line).
+    """
+    items = tuple(items)
+    omegas, amps, phases, measured = [], [], [], []
+    for item in items:
+        if isinstance(item, PsdIrregularity):
+            w, a, p = psd_components(item)
+            omegas.append(w)
+            amps.append(a)
+            phases.append(p)
+        elif isinstance(item, ProfileIrregularity):
+            x, r = read_profile_csv(item.file)
+            measured.append(_Measured(item.file, float(x[0]), float(x[-1]),
+                                      CubicSpline(x, r, bc_type="not-a-knot", extrapolate=False)))
+        elif not isinstance(item, (Harmonic, CosineDip)):
+            raise TypeError(f"not an irregularity item: {item!r}")
+
+    def cat(parts: Sequence[np.ndarray]) -> np.ndarray:
+        return _frozen(np.concatenate(parts) if parts else np.zeros(0))
+
+    return Profile(items=items, omega=cat(omegas), amplitude=cat(amps), phase=cat(phases),
+                   measured=tuple(measured))
