@@ -676,5 +676,5 @@ def track_resonances(track_or_system, x_sleeper: float | None = None, fmin: floa
     dip_m = max(dips_m) if pp is not None and dips_m else None
     dip_s = None
     if pp is not None:
-        dip_s = next((f for f in _extrema(system, xs, freqs, mag_s, -1.0) if f > 0.9 * pp), None)
+        dip_s = next((f for f in _extrema(system, xs, freqs, mag_s, -1.0) if f > pp), None)
     return Resonances(full, sb, pp, pinned_pinned_frequency(t), dip_m, dip_s, xs, float(xm))
