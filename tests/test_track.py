@@ -88,8 +88,8 @@ def test_winkler_limit_at_midspan():
         system = build_track(track)
         res = static_deflection(system, [(middle_sleeper(system) + ls / 2, P)])
         errors.append(res.peak / (P * lam / (2 * k)) - 1)
-    assert 0 < errors[0] < 0.01  # mid-span is softer than the smeared foundation (+0.4 %)
-    assert abs(errors[1]) < 1e-4
+    assert 0 < errors[0] < 0.006  # mid-span is softer than the smeared foundation (+0.38 %)
+    assert 0 < errors[1] < 1e-4  # +0.0013 %
 
 
 @pytest.mark.parametrize("ls, tol", [(0.6, 0.003), (0.15, 2e-5)])
