@@ -1,0 +1,386 @@
+"""Ride comfort from a car body acceleration record: Sperling W_z, ISO 2631-1 a_w, EN 12299 N_MV,z.
+
+Every function takes a plain acceleration record ``a`` [m/s^2] sampled every ``dt`` [s]
+(one car body point, vertical) and returns plain numbers; ``docs/comfort.md`` gives the
+formulas and the choices made.
+
+- Frequency weightings (:func:`weighting`) are the analogue transfer functions of ISO 8041 /
+  ISO 2631-1 (reference-data s.3.2), applied **in the frequency domain**: the record minus
+  its mean is Fourier transformed, each line is multiplied by the exact complex ``H(f)``
+  and the result transformed back (:func:`weighted_acceleration`).  The record is treated
+  as one period of a periodic signal: no filter start-up transient, and a stationary sine
+  that fills the record with whole periods gives exactly ``|H(f)|`` times the sine.
+- Sperling: the filter (r.m.s.) form ``W_z = 4.42 a_Bz,rms^0.3`` with the B_z weighting.
+- ISO 2631-1: the weighted r.m.s. over the whole record (W_k by default, W_b on request).
+- EN 12299: ``N_MV,z = 6 a^{W_b}_{ZP95}``, the 95th percentile of the r.m.s. values of
+  consecutive 5 s blocks of the W_b-weighted record.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "WEIGHTINGS",
+    "weighting",
+    "weighted_acceleration",
+    "weighted_rms",
+    "sperling_wz",
+    "sperling_grade",
+    "iso2631_aw",
+    "iso2631_reaction",
+    "NmvResult",
+    "en12299_nmvz",
+    "nmv_grade",
+    "comfort_indices",
+]
+
+_INF = math.inf
+
+#: ISO 8041 / ISO 2631-1 band-limited weightings (reference-data s.3.2): corner
+#: frequencies f1..f6 [Hz], quality factors, gain K.  inf removes a term.
+_ISO = {
+    #      f1    f2     f3     f4     Q4    f5      Q5    f6    Q6    K
+    "b": (0.4, 100.0, 16.0, 16.0, 0.55, 2.5, 0.90, 4.0, 0.95, 1.024),
+    "c": (0.4, 100.0, 8.0, 8.0, 0.63, _INF, 1.0, _INF, 1.0, 1.0),
+    "d": (0.4, 100.0, 2.0, 2.0, 0.63, _INF, 1.0, _INF, 1.0, 1.0),
+    "e": (0.4, 100.0, 1.0, 1.0, 0.63, _INF, 1.0, _INF, 1.0, 1.0),
+    "f": (0.08, 0.63, _INF, 0.25, 0.86, 0.0625, 0.80, 0.10, 0.80, 1.0),
+    "j": (0.4, 100.0, _INF, _INF, 1.0, 3.75, 0.91, 5.32, 0.91, 1.0),
+    "k": (0.4, 100.0, 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91, 1.0),
+    # EN 12299 W_b as coded by two independent EN 12299 implementations (reference-data
+    # s.3.2, [C]): Q1 = Q2 = 0.71, Q4 = 0.63, Q5 = Q6 = 0.8; K = 0.4 on the DC-normalised
+    # step, i.e. 1.024 here.
+    "b-en12299": (0.4, 100.0, 16.0, 16.0, 0.63, 2.5, 0.80, 4.0, 0.80, 1.024),
+}
+_Q12 = {"b-en12299": 0.71}
+_SPERLING_Y_OVER_Z = 1.25
+
+#: Names accepted by :func:`weighting`.
+WEIGHTINGS = (*_ISO, "sperling-z", "sperling-y")
+
+
+def _quad(s, w, q):
+    """``s^2 + w s / q + w^2``."""
+    return s * s + s * (w / q) + w * w
+
+
+def weighting(name: str, f) -> np.ndarray:
+    """Complex frequency response ``H(f)`` of a comfort weighting.
+
+    Parameters
+    ----------
+    name : str
+        ``"b"``, ``"c"``, ``"d"``, ``"e"``, ``"f"``, ``"j"``, ``"k"`` (ISO 8041 / ISO 2631-1
+        band-limited W_b .. W_k), ``"b-en12299"`` (the EN 12299 variant of W_b),
+        ``"sperling-z"`` / ``"sperling-y"`` (Sperling's B_z and B_y = 1.25 B_z).
+    f : array_like
+        Frequency in Hz (>= 0).
+
+    Returns
+    -------
+    ndarray of complex
+        ``H(j 2 pi f)`` (dimensionless: weighted / unweighted acceleration).
+
+    Notes
+    -----
+    ISO: ``H = K H_h H_l H_t H_s`` with ``s = j 2 pi f``, ``w_i = 2 pi f_i``:
+    high-pass ``s^2 / (s^2 + w1 s/Q1 + w1^2)``, low-pass ``w2^2 / (s^2 + w2 s/Q2 + w2^2)``
+    (Q1 = Q2 = 1/sqrt 2), acceleration-velocity transition ``(1 + s/w3) / (1 + s/(Q4 w4) +
+    s^2/w4^2)`` and upward step ``(s^2 + w5 s/Q5 + w5^2) / (s^2 + w6 s/Q6 + w6^2)``; an
+    infinite f_i drops its term.  Sperling: ``B_z = 0.588 (1.3824 p + 0.25 p^2) / (1 +
+    1.563 p + 0.277 p^2 + 0.0368 p^3)``, ``p = j f`` (f in Hz), whose magnitude is the
+    published ``0.588 sqrt((1.911 f^2 + (0.25 f^2)^2) / ((1 - 0.277 f^2)^2 + (1.563 f -
+    0.0368 f^3)^2))``.
+    """
+    f = np.asarray(f, dtype=float)
+    if name in ("sperling-z", "sperling-y"):
+        p = 1j * f
+        h = 0.588 * (math.sqrt(1.911) * p + 0.25 * p**2) / (1 + 1.563 * p + 0.277 * p**2 + 0.0368 * p**3)
+        return h * (_SPERLING_Y_OVER_Z if name == "sperling-y" else 1.0)
+    if name not in _ISO:
+        raise ValueError(f"unknown weighting {name!r}; known: {', '.join(WEIGHTINGS)}")
+    f1, f2, f3, f4, q4, f5, q5, f6, q6, k = _ISO[name]
+    q12 = _Q12.get(name, 1 / math.sqrt(2))
+    s = 2j * math.pi * f
+    w1, w2, w3, w4, w5, w6 = (2 * math.pi * fi for fi in (f1, f2, f3, f4, f5, f6))
+    h = k * s * s / _quad(s, w1, q12) * (w2 * w2) / _quad(s, w2, q12)
+    if math.isfinite(w4):
+        h = h * (1 + (s / w3 if math.isfinite(w3) else 0)) / (1 + s / (q4 * w4) + (s / w4) ** 2)
+    if math.isfinite(w5):
+        h = h * _quad(s, w5, q5) / _quad(s, w6, q6)
+    return h
+
+
+def _record(a, dt) -> np.ndarray:
+    a = np.asarray(a, dtype=float)
+    if a.ndim != 1 or a.size < 2:
+        raise ValueError(f"the acceleration record must be 1-D with at least 2 samples, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError("the acceleration record contains NaN or infinite values")
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"the sampling interval dt must be > 0 s, got {dt!r}")
+    return a
+
+
+def weighted_acceleration(a, dt: float, name: str) -> np.ndarray:
+    """The frequency-weighted acceleration record [m/s^2].
+
+    Parameters
+    ----------
+    a : array_like
+        Acceleration [m/s^2], 1-D, sampled every ``dt``.
+    dt : float
+        Sampling interval [s].
+    name : str
+        A weighting of :func:`weighting`.
+
+    Notes
+    -----
+    The mean is removed (every weighting has zero gain at 0 Hz, so this only keeps
+    rounding out); no linear detrend, which would distort a stationary oscillation that
+    does not average to zero over the record.  Then ``irfft(rfft(a) * H(f_k))`` at the FFT
+    lines ``f_k = k / (N dt)``: the exact analogue magnitude and phase, the record taken as
+    periodic (no start-up transient; content above ``1 / (2 dt)`` is absent).
+    """
+    a = _record(a, dt)
+    spec = np.fft.rfft(a - a.mean())
+    f = np.fft.rfftfreq(a.size, dt)
+    return np.fft.irfft(spec * weighting(name, f), n=a.size)
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+def weighted_rms(a, dt: float, name: str) -> float:
+    """r.m.s. of :func:`weighted_acceleration` over the whole record [m/s^2]."""
+    return _rms(weighted_acceleration(a, dt, name))
+
+
+# --------------------------------------------------------------------------- gradings
+
+
+def _by_level(value: float, levels: tuple[tuple[float, str], ...], below: str) -> str:
+    """The text of the highest level <= value (``below`` under the first)."""
+    if not math.isfinite(value):
+        return "not computed"
+    text = below
+    for level, label in levels:
+        if value >= level:
+            text = label
+    return text
+
+
+_SPERLING_LEVELS = (
+    (1.0, "just noticeable"),
+    (2.0, "clearly noticeable"),
+    (2.5, "more pronounced but not unpleasant"),
+    (3.0, "strong, irregular, but still tolerable"),
+    (3.25, "very irregular"),
+    (3.5, "extremely irregular, unpleasant"),
+    (4.0, "extremely unpleasant; prolonged exposure harmful"),
+)
+
+_NMV_LEVELS = (
+    (1.0, "comfortable"),
+    (2.0, "medium"),
+    (4.0, "uncomfortable"),
+    (5.0, "very uncomfortable"),
+)
+
+_ISO_REACTIONS = (
+    (0.0, 0.315, "not uncomfortable"),
+    (0.315, 0.63, "a little uncomfortable"),
+    (0.5, 1.0, "fairly uncomfortable"),
+    (0.8, 1.6, "uncomfortable"),
+    (1.25, 2.5, "very uncomfortable"),
+    (2.0, _INF, "extremely uncomfortable"),
+)
+
+
+def sperling_grade(wz: float) -> str:
+    """Comfort perception of a Sperling index (the W_z table of reference-data s.3.1).
+
+    The text of the highest tabulated level reached: 1 just noticeable, 2 clearly
+    noticeable, 2.5 more pronounced but not unpleasant, 3 strong, irregular, but still
+    tolerable, 3.25 very irregular, 3.5 extremely irregular, unpleasant, 4 extremely
+    unpleasant; prolonged exposure harmful.  Below 1: "below just noticeable".
+    """
+    return _by_level(wz, _SPERLING_LEVELS, "below just noticeable")
+
+
+def nmv_grade(nmv: float) -> str:
+    """EN 12299 comfort scale: < 1 very comfortable, 1-2 comfortable, 2-4 medium,
+    4-5 uncomfortable, >= 5 very uncomfortable."""
+    return _by_level(nmv, _NMV_LEVELS, "very comfortable")
+
+
+def iso2631_reaction(aw: float) -> str:
+    """ISO 2631-1 (Annex C) likely comfort reaction to a weighted r.m.s. ``aw`` [m/s^2].
+
+    The standard's ranges overlap; every range containing ``aw`` is named, e.g. 0.55 m/s^2
+    gives "a little uncomfortable / fairly uncomfortable".
+    """
+    if not math.isfinite(aw):
+        return "not computed"
+    return " / ".join(t for lo, hi, t in _ISO_REACTIONS if lo <= aw < hi)
+
+
+# --------------------------------------------------------------------------- indices
+
+
+def sperling_wz(a, dt: float) -> float:
+    """Sperling ride index W_z of a vertical acceleration record.
+
+    Parameters
+    ----------
+    a : array_like
+        Vertical acceleration [m/s^2], sampled every ``dt`` [s].
+
+    Returns
+    -------
+    float
+        ``W_z = 4.42 a_Bz,rms^0.3`` with ``a_Bz,rms`` the r.m.s. [m/s^2] of the
+        B_z-weighted record over its whole length (:func:`weighting` ``"sperling-z"``).
+
+    Notes
+    -----
+    The filter (r.m.s.) form is used rather than the spectral sum ``(sum_i W_zi^10)^0.1``
+    of the single-frequency formula ``0.896 (A^3 F(f)/f)^0.1`` over FFT lines, because the
+    spectral sum depends on the frequency resolution: refining the lines of a broadband
+    record by a factor q changes W_z by q^-0.05 (10 times the record length, -11 %), one
+    source of the ~10 % disagreement between published algorithms.  The filter form is
+    independent of the record length and resolution.  For a pure sine it agrees with the
+    single-frequency formula to within 1 % from 1 to 8 Hz and 5 % at 20 Hz (reference-data
+    s.3.1: ``B_z`` vs ``0.692 (F/f)^(1/3)``).
+    """
+    return 4.42 * weighted_rms(a, dt, "sperling-z") ** 0.3
+
+
+def iso2631_aw(a, dt: float, weighting: str = "k") -> float:
+    """ISO 2631-1 frequency-weighted r.m.s. acceleration a_w [m/s^2] over the whole record.
+
+    Parameters
+    ----------
+    a : array_like
+        Acceleration [m/s^2], sampled every ``dt`` [s].
+    weighting : str
+        ``"k"`` (vertical, seated: ISO 2631-1 comfort), ``"b"`` (vertical, railway: ISO 8041
+        W_b), or any other name of :func:`weighting`.
+    """
+    return weighted_rms(a, dt, weighting)
+
+
+@dataclass(frozen=True)
+class NmvResult:
+    """EN 12299 vertical comfort index and how it was obtained.
+
+    Attributes
+    ----------
+    value : float
+        N_MV,z (dimensionless), NaN when the record is shorter than one 5 s block.
+    n_blocks : int
+        Number of complete 5 s blocks used (EN 12299 asks for 60: 5 minutes).
+    block_rms : tuple of float
+        r.m.s. of the weighted acceleration in each block [m/s^2].
+    note : str or None
+        Set when the record is shorter than 5 minutes (or than one block).
+    """
+
+    value: float
+    n_blocks: int
+    block_rms: tuple[float, ...]
+    note: str | None
+
+    @property
+    def short(self) -> bool:
+        """True when the record is shorter than the standard's 5 minutes."""
+        return self.note is not None
+
+    def __float__(self) -> float:
+        return float(self.value)
+
+
+BLOCK_S = 5.0
+STANDARD_S = 300.0
+
+
+def en12299_nmvz(a, dt: float, weighting: str = "b-en12299") -> NmvResult:
+    """EN 12299 vertical mean comfort index ``N_MV,z = 6 a^{W_b}_{ZP95}``.
+
+    Parameters
+    ----------
+    a : array_like
+        Vertical floor acceleration [m/s^2], sampled every ``dt`` [s].
+    weighting : str
+        The W_b used: ``"b-en12299"`` (default, the EN 12299 parameters) or ``"b"``
+        (ISO 8041); they differ by up to 13 % between 10 and 16 Hz.
+
+    Returns
+    -------
+    NmvResult
+        The record is W_b-weighted as a whole, cut into consecutive blocks of
+        ``round(5 / dt)`` samples (an incomplete last block is dropped), and
+        ``a_ZP95`` is the 95th percentile (linear interpolation, ``numpy.percentile``) of
+        the block r.m.s. values.
+    """
+    aw = weighted_acceleration(a, dt, weighting)
+    per_block = max(1, int(round(BLOCK_S / dt)))
+    n_blocks = aw.size // per_block
+    duration = aw.size * dt
+    if n_blocks == 0:
+        return NmvResult(math.nan, 0, (), f"the record ({duration:.3g} s) is shorter than one {BLOCK_S:g} s "
+                                           "block: N_MV,z not computed")
+    blocks = aw[: n_blocks * per_block].reshape(n_blocks, per_block)
+    rms = np.sqrt(np.mean(blocks**2, axis=1))
+    value = 6.0 * float(np.percentile(rms, 95))
+    note = None
+    if n_blocks * per_block * dt < STANDARD_S - 1e-9:
+        note = (f"the record ({duration:.3g} s, {n_blocks} blocks of {BLOCK_S:g} s) is shorter than the "
+                f"{STANDARD_S / 60:g} minutes (60 blocks) of EN 12299: N_MV,z is indicative only")
+    return NmvResult(value, n_blocks, tuple(float(v) for v in rms), note)
+
+
+def comfort_indices(a, dt: float) -> dict:
+    """All vertical comfort indices of one car body point.
+
+    Parameters
+    ----------
+    a : array_like
+        Vertical car body acceleration [m/s^2] at one point, sampled every ``dt`` [s].
+
+    Returns
+    -------
+    dict
+        ``sperling_wz``, ``sperling_grade``; ``iso2631_awk``, ``iso2631_awk_reaction`` (W_k);
+        ``iso2631_awb``, ``iso2631_awb_reaction`` (ISO 8041 W_b); ``en12299_nmvz`` (NaN if
+        shorter than 5 s), ``en12299_nmvz_grade``, ``en12299_blocks``; ``duration`` [s]; and
+        ``notes``, a list of strings (short record, coarse sampling).
+    """
+    a = _record(a, dt)
+    wz = sperling_wz(a, dt)
+    awk = iso2631_aw(a, dt, "k")
+    awb = iso2631_aw(a, dt, "b")
+    nmv = en12299_nmvz(a, dt)
+    notes = [nmv.note] if nmv.note else []
+    nyquist = 0.5 / dt
+    if nyquist < 80.0:
+        notes.append(f"sampling at {1 / dt:.4g} Hz resolves only up to {nyquist:.4g} Hz; "
+                     "the weightings extend to 80 Hz")
+    return {
+        "sperling_wz": wz,
+        "sperling_grade": sperling_grade(wz),
+        "iso2631_awk": awk,
+        "iso2631_awk_reaction": iso2631_reaction(awk),
+        "iso2631_awb": awb,
+        "iso2631_awb_reaction": iso2631_reaction(awb),
+        "en12299_nmvz": nmv.value,
+        "en12299_nmvz_grade": nmv_grade(nmv.value),
+        "en12299_blocks": nmv.n_blocks,
+        "duration": a.size * dt,
+        "notes": notes,
+    }
