@@ -454,6 +454,17 @@ def test_cli_static_bad_input(args, message):
     assert r.exit_code == 2 and message in r.output
 
 
+def rigid_example(tmp_path):
+    path = tmp_path / "rigid.toml"
+    path.write_text(EXAMPLE.read_text().replace('model = "dsm"', 'model = "rigid"'))
+    return path
+
+
+def test_cli_static_rigid_track(tmp_path):
+    r = invoke("static", rigid_example(tmp_path))
+    assert r.exit_code == 2 and "rigid" in r.output
+
+
 def test_cli_receptance(tmp_path):
     csv, png = tmp_path / "r.csv", tmp_path / "r.png"
     r = invoke("receptance", EXAMPLE, "--n", 80, "-o", csv, "--plot", png)
@@ -471,8 +482,7 @@ def test_cli_receptance(tmp_path):
 
 
 def test_cli_receptance_bad_input(tmp_path):
-    rigid = tmp_path / "rigid.toml"
-    rigid.write_text(EXAMPLE.read_text().replace('model = "dsm"', 'model = "rigid"'))
+    rigid = rigid_example(tmp_path)
     for args, message in ((["--at", "nowhere"], "expected sleeper, midspan"), (["--at", "400"], "outside"),
                           (["--fmin", "100", "--fmax", "50"], "must be greater")):
         r = invoke("receptance", EXAMPLE, "--n", 10, *args)

@@ -202,13 +202,16 @@ def _track_fail(message: str) -> None:
 
 
 def _track_system(path: str):
-    """Load a scenario and build its DSM track, or exit 2 (file errors, rigid track)."""
+    """Load a scenario and build its DSM track, or exit 2 (file errors, rigid track).
+
+    Returns (scenario, TrackSystem).
+    """
     from .track import build_track
 
-    track = _load(path).track
-    if track.model == "rigid":
+    scenario = _load(path)
+    if scenario.track.model == "rigid":
         _track_fail(f"{path}: track.model is \"rigid\": a rigid track has no deflection or receptance")
-    return build_track(track)
+    return scenario, build_track(scenario.track)
 
 
 def _parse_load(text: str) -> tuple[float, float]:
@@ -244,8 +247,8 @@ def static(file: str, loads: tuple[str, ...], self_weight: bool, output: str | N
 
     from .track import static_deflection
 
-    system = _track_system(file)
-    gravity = _load(file).run.gravity if self_weight else 9.81
+    scenario, system = _track_system(file)
+    gravity = scenario.run.gravity
     parsed = [_parse_load(s) for s in loads]
     if not parsed:
         parsed = [(float(system.sleeper_x[system.nearest_sleeper(system.length / 2)]), 70e3)]
@@ -283,7 +286,7 @@ def receptance(file: str, at: str, fmin: float, fmax: float, n: int, output: str
 
     from .track import receptances, track_resonances
 
-    system = _track_system(file)
+    _, system = _track_system(file)
     if fmax <= fmin:
         _track_fail(f"--fmax ({fmax:g} Hz) must be greater than --fmin ({fmin:g} Hz)")
     x_at = None
