@@ -24,6 +24,8 @@ from .scenario import (
     scenario_from_dict,
 )
 
+from .results import read_result, simulate, write_result  # noqa: E402
+
 try:
     __version__ = _version("railvti")
 except PackageNotFoundError:  # pragma: no cover - running from a source tree
@@ -41,5 +43,8 @@ __all__ = [
     "Track",
     "Vehicle",
     "load_scenario",
+    "read_result",
     "scenario_from_dict",
+    "simulate",
+    "write_result",
 ]
