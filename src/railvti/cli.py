@@ -8,6 +8,7 @@ import warnings
 from pathlib import Path
 
 import click
+import numpy as np
 
 from .scenario import Scenario, ScenarioError, ScenarioWarning, load_scenario
 
@@ -190,6 +191,80 @@ def modes(file: str | None, preset: str | None, as_json: bool, max_frequency: fl
             others = ", ".join(f"{n} {p:.0%}" for n, p in list(m["participation"].items())[1:])
             click.echo(f"  {k + 1:>3} {m['frequency_hz']:13.3f} {m['damping_ratio']:8.4f}  {m['motion']}"
                        + (f"  (with {others})" if others else ""))
+
+
+def _run_summary(ds) -> list[str]:
+    a = ds.attrs
+    rail = ", ".join(f"{u * 1e3:.4f} mm at {x:g} m" for u, x in
+                     zip(np.atleast_1d(a["max_rail_displacement"]), ds.rail_point.values))
+    lines = [
+        f"steps: {a['steps']} of {a['time_step']:g} s, {a['degrees_of_freedom']} DOFs",
+        f"peak |car body centre acceleration|: {a['max_abs_carbody_centre_acceleration']:.5g} m/s^2",
+        f"contact force (per wheel): {a['min_contact_force'] / 1e3:.3f} .. {a['max_contact_force'] / 1e3:.3f} kN",
+        f"peak rail displacement: {rail}",
+    ]
+    if a.get("contact_tension_steps"):
+        lines.append(f"warning: linear contact in tension in {a['contact_tension_steps']} steps")
+    if a.get("contact_loss_steps"):
+        lines.append(f"note: a wheel lost contact in {a['contact_loss_steps']} steps")
+    for key in ("sperling_wz", "iso2631_awb", "en12299_nmvz"):
+        if key in a:
+            lines.append(f"{key}: " + ", ".join(f"{x:.3f}" for x in np.atleast_1d(a[key])))
+    return lines
+
+
+@main.command("run")
+@scenario_argument
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False), default=None,
+              help="Result file (NetCDF); default: the scenario's name with .nc, in the current folder.")
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) -> None:
+    """Run a scenario FILE (or --preset NAME) and write its result file."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from .integrate import RunawayError, run
+    from .irregularity import ProfileError
+    from .results import to_dataset, write_result
+
+    path = _scenario_path(file, preset)
+    scenario = _load(path)
+    out = out or (Path(path).stem + ".nc")
+    show = not quiet and scenario.run.n_steps >= 20000
+    try:
+        if show:
+            with Progress(TextColumn("running"), BarColumn(), TextColumn("{task.completed}/{task.total} steps"),
+                          TimeRemainingColumn(), transient=True) as bar:
+                task = bar.add_task("run", total=scenario.run.n_steps)
+                raw = run(scenario, progress=lambda done, total: bar.update(task, completed=done))
+        else:
+            raw = run(scenario)
+    except (RunawayError, ProfileError) as exc:
+        click.echo(f"error: {path}: {exc}", err=True)
+        sys.exit(1)
+    ds = to_dataset(scenario, raw)
+    write_result(ds, out)
+    for line in _run_summary(ds):
+        click.echo(line)
+    click.echo(f"wrote {out}")
+
+
+@main.command()
+@click.argument("result", type=click.Path(exists=True, dir_okay=False))
+@click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False), default=None,
+              help="Folder for the figures (default: RESULT's name without .nc).")
+def plot(result: str, out_dir: str | None) -> None:
+    """Write the first figures an engineer looks at, from a RESULT file."""
+    from .plot import plot_result
+    from .results import read_result
+
+    try:
+        ds = read_result(result)
+    except (OSError, ValueError) as exc:
+        click.echo(f"error: {result}: not a railvti result file ({exc})", err=True)
+        sys.exit(EXIT_INVALID)
+    out_dir = out_dir or str(Path(result).with_suffix(""))
+    for p in plot_result(ds, out_dir):
+        click.echo(f"wrote {p}")
 
 
 # --- track commands (static, receptance) ---

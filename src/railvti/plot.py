@@ -74,3 +74,97 @@ def plot_receptance(at_sleeper: "Receptance", at_midspan: "Receptance", resonanc
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def _figure(nrows: int = 1, ncols: int = 1, **kw):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(nrows, ncols, squeeze=False, constrained_layout=True, **kw)
+    return plt, fig, ax
+
+
+def plot_result(ds, out_dir) -> list[Path]:
+    """The first figures of a run result, written as PNG files into ``out_dir``.
+
+    Car body acceleration at each point against time and against the leading wheelset's
+    track position, contact forces, rail displacement at each rail point, and snapshots
+    of the car body's deflection shape (rigid motion plus bending modes).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    t = ds.time.values
+    x = ds.leading_wheelset_position.values
+
+    def save(fig, plt, name):
+        path = out / name
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        written.append(path)
+
+    nveh = ds.sizes["vehicle"]
+    plt, fig, ax = _figure(nveh, 2, figsize=(11, 3.2 * nveh))
+    for i in range(nveh):
+        for p, xi in enumerate(ds.carbody_point.values):
+            a = ds.carbody_acceleration.isel(vehicle=i, carbody_point=p).values
+            ax[i, 0].plot(t, a, lw=0.8, label=f"{xi:g} m")
+            ax[i, 1].plot(x, a, lw=0.8, label=f"{xi:g} m")
+        ax[i, 0].set_xlabel("time [s]")
+        ax[i, 1].set_xlabel("leading wheelset position [m]")
+        for a_ in ax[i]:
+            a_.set_ylabel(f"vehicle {i + 1} car body acc. [m/s$^2$]")
+            a_.grid(alpha=0.3)
+        ax[i, 0].legend(title="car body point", fontsize=8)
+    save(fig, plt, "carbody_acceleration.png")
+
+    plt, fig, ax = _figure(figsize=(10, 4))
+    for w in ds.wheelset.values:
+        ax[0, 0].plot(t, ds.contact_force.sel(wheelset=w).values / 1e3, lw=0.8, label=f"wheelset {w}")
+    ax[0, 0].set_xlabel("time [s]")
+    ax[0, 0].set_ylabel("contact force per wheel [kN]")
+    ax[0, 0].grid(alpha=0.3)
+    ax[0, 0].legend(fontsize=8, ncol=4)
+    save(fig, plt, "contact_force.png")
+
+    plt, fig, ax = _figure(figsize=(10, 4))
+    for xr_ in ds.rail_point.values:
+        ax[0, 0].plot(t, ds.rail_displacement.sel(rail_point=xr_).values * 1e3, lw=0.8, label=f"x = {xr_:g} m")
+    ax[0, 0].set_xlabel("time [s]")
+    ax[0, 0].set_ylabel("rail displacement (down) [mm]")
+    ax[0, 0].invert_yaxis()
+    ax[0, 0].grid(alpha=0.3)
+    ax[0, 0].legend(fontsize=8)
+    save(fig, plt, "rail_displacement.png")
+
+    import tomllib
+
+    from .carbody import mode_shape
+
+    scenario = tomllib.loads(ds.attrs["scenario"])
+    plt, fig, ax = _figure(nveh, 1, figsize=(10, 3.2 * nveh))
+    for i in range(nveh):
+        v = scenario["vehicles"][i]
+        L = v["carbody_length"]
+        n_modes = v.get("flexible_modes", 0)
+        xi = np.linspace(0, L, 101)
+        Y = mode_shape(xi, L, n_modes) if n_modes else np.zeros((xi.size, 0))
+        q = ds.modal_coordinate.isel(vehicle=i).values[:, :n_modes]
+        for k in np.linspace(0, t.size - 1, 6).astype(int):
+            ax[i, 0].plot(xi, (Y @ q[k]) * 1e3, lw=1, label=f"t = {t[k]:.2f} s")
+        ax[i, 0].set_xlabel("car body coordinate from rear end [m]")
+        ax[i, 0].set_ylabel(f"vehicle {i + 1} bending deflection [mm]")
+        ax[i, 0].invert_yaxis()
+        ax[i, 0].grid(alpha=0.3)
+        ax[i, 0].legend(fontsize=8, ncol=3)
+        if not n_modes:
+            ax[i, 0].set_title("rigid car body: no bending")
+    save(fig, plt, "carbody_deflection.png")
+    return written
