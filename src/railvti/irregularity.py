@@ -400,10 +400,12 @@ class Profile:
             raise ValueError(f"n must be >= 0, got {n}")
         scalar = np.ndim(x0) == 0
         x0 = np.atleast_1d(np.asarray(x0, dtype=float))
-        x = x0[:, None] + h * np.arange(n)[None, :]
-        out = self._shapes(x, derivative)
         if self.omega.size and n:
-            out += _cos_sum_on_grid(*self._psd(derivative), x0, h, n)
+            out = _cos_sum_on_grid(*self._psd(derivative), x0, h, n)
+        else:
+            out = np.zeros((x0.size, n))
+        if self.measured or len(self.psd_items) < len(self.items):
+            out += self._shapes(x0[:, None] + h * np.arange(n)[None, :], derivative)
         return out[0] if scalar else out
 
     def coverage_problem(self, x_min: float, x_max: float) -> str | None:
