@@ -150,14 +150,16 @@ def test_welch_psd_matches_target_in_band(name, lmin, lmax):
     log_ratio = np.log(s_hat[inside] / ref_spectrum(name, omega[inside]))
     # Welch with K half-overlapping Hann segments: S_hat ~ S chi2_nu / nu, nu = 2 K / 1.056
     # (Welch 1967: variance factor 1 + 2 * 0.167^2 for 50 % overlap), so the log ratio has
-    # std ~ sqrt(2 / nu).  Per bin we allow 5 std; the mean over the bins (adjacent Hann bins
-    # are correlated: count half of them as independent) 5 std of a mean.
+    # std ~ sqrt(2 / nu) for a Gaussian profile.  The harmonic superposition has fixed
+    # amplitudes, so its estimate scatters less (at most 1.25 std over 8 seeds x 5 spectra).
+    # Per bin we allow 3 std; for the mean over the bins (adjacent Hann bins are correlated:
+    # count half of them as independent) 3 std of a mean.
     k = (m - nperseg) // (nperseg // 2) + 1
     nu = 2 * k / 1.056
     sd = math.sqrt(2 / nu)
     assert inside.sum() > 100
-    assert np.abs(log_ratio).max() < 5 * sd
-    assert abs(log_ratio.mean()) < 5 * sd / math.sqrt(inside.sum() / 2)
+    assert np.abs(log_ratio).max() < 3 * sd
+    assert abs(log_ratio.mean()) < 3 * sd / math.sqrt(inside.sum() / 2)
 
 
 def test_seed_7_first_values_match_direct_formula():
