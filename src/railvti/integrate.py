@@ -35,7 +35,7 @@ from .scenario import Scenario
 from .track import TrackSystem, build_track
 from .vehicle import VehicleModel, build_vehicle, static_wheel_loads
 
-__all__ = ["Train", "build_train", "RawRun", "run", "RunawayError", "moving_force_run"]
+__all__ = ["Train", "build_train", "RawRun", "run", "RunawayError", "static_state", "irregularity_on_steps"]
 
 
 class RunawayError(RuntimeError):
@@ -164,8 +164,8 @@ def _loop(
     t_M, t_C, t_chol, t_f0, el_dofs, h, n_el,
     # vehicle
     v_M, v_C, v_Ainv, v_f0, wheel_dof,
-    # contact
-    hertz, kh, G, delta0,
+    # contact: mode 0 linear (kh), 1 Hertz (G), 2 prescribed forces (lam as given)
+    contact_mode, kh, G, delta0,
     # outputs
     every, P_out, y0_out, rail_dofs, rail_N, u0_rail, centre_rows, n_settle, max_disp,
     # state, changed in place: displacement/velocity/acceleration of track and vehicle,
@@ -264,7 +264,9 @@ def _loop(
                         w += Ns[s, j] * g[r, el_dofs[e, j]]
                 W[s, r] = w
         # --- contact forces
-        if not hertz:
+        if contact_mode == 2:
+            pass  # prescribed (moving) forces: lam stays as given
+        elif contact_mode == 0:
             Smat = W.copy()
             for s in range(nw):
                 Smat[s, s] += 1.0 / kh[s]
@@ -325,11 +327,11 @@ def _loop(
             fail_step = n
             break
         for s in range(nw):
-            if hertz:
+            if contact_mode == 1:
                 if lam[s] <= 0.0:
                     counts[1] += 1
                     break
-            elif lam[s] < 0.0:
+            elif contact_mode == 0 and lam[s] < 0.0:
                 counts[0] += 1
                 break
         if n >= n_settle:
@@ -440,15 +442,21 @@ def _output_rows(train: Train, points) -> tuple[np.ndarray, dict]:
     return np.array(rows), index
 
 
-def static_state(scenario: Scenario, train: Train, system: TrackSystem, r0: np.ndarray):
-    """Static equilibrium at the start position: (U0 vehicle, U0 track, wheel loads, compressions)."""
+def static_state(scenario: Scenario, train: Train, system: TrackSystem, r0: np.ndarray, loads=None):
+    """Static equilibrium at the start position: (U0 vehicle, U0 track, wheel loads, compressions).
+
+    ``loads`` (N per wheelset) replaces the vehicles' static wheel loads on the track.
+    """
     g = scenario.run.gravity
-    P0 = np.concatenate([static_wheel_loads(v.params, g) for v in train.vehicles])
+    if loads is None:
+        P0 = np.concatenate([static_wheel_loads(v.params, g) for v in train.vehicles])
+    else:
+        P0 = np.asarray(loads, dtype=float)
     G = scenario.contact.hertz_constant
     if scenario.contact.model == "linear":
-        delta0 = P0 / linear_stiffness(P0, G)
+        delta0 = np.maximum(P0, 0.0) / linear_stiffness(np.maximum(P0, 1.0), G)
     else:
-        delta0 = static_compression(P0, G)
+        delta0 = static_compression(np.maximum(P0, 0.0), G)
     x_wheels = scenario.run.start - train.lags
     ut = np.zeros(system.n_dof)
     u_under = np.zeros(len(P0))
@@ -469,7 +477,7 @@ def static_state(scenario: Scenario, train: Train, system: TrackSystem, r0: np.n
 
 
 def run(scenario: Scenario, irregularity_under_wheels: np.ndarray | None = None, keep_state: bool = False,
-        max_displacement: float = 1.0, progress=None) -> RawRun:
+        max_displacement: float = 1.0, progress=None, moving_forces=None) -> RawRun:
     """Integrate ``scenario`` from its static start to its end.
 
     Parameters
@@ -484,6 +492,10 @@ def run(scenario: Scenario, irregularity_under_wheels: np.ndarray | None = None,
         A dynamic displacement above this (m) stops the run with :class:`RunawayError`.
     progress : callable, optional
         Called as ``progress(steps_done, n_steps)`` about a hundred times during the run.
+    moving_forces : array_like, optional
+        Constant vertical forces (N, one per wheelset, zeros allowed) that move with the
+        wheelsets over the track instead of the vehicles: the track alone under moving loads
+        (the vehicles stay in their static state and their outputs mean nothing).
     """
     r = scenario.run
     train = build_train(scenario)
@@ -498,11 +510,12 @@ def run(scenario: Scenario, irregularity_under_wheels: np.ndarray | None = None,
     beta, gamma = r.newmark_beta, r.newmark_gamma
     a0, a1 = 1.0 / (beta * dt * dt), gamma / (beta * dt)
 
-    yv0, ut0, P0, delta0 = static_state(scenario, train, system, rr[0])
+    yv0, ut0, P0, delta0 = static_state(scenario, train, system, rr[0], loads=moving_forces)
     G = scenario.contact.hertz_constant
-    kh = linear_stiffness(P0, G)
-    hertz = scenario.contact.model == "hertz"
-
+    kh = linear_stiffness(np.maximum(P0, 1.0), G)
+    contact_mode = 1 if scenario.contact.model == "hertz" else 0
+    if moving_forces is not None:
+        contact_mode = 2
     # static rail under each wheel at each step, u0(x_s(t)): enters r~ = r + N.u0 - Z_w0 + delta0
     x_steps = r.start + v * dt * np.arange(n_steps + 1)
     rtilde = rr.copy()
@@ -572,7 +585,7 @@ def run(scenario: Scenario, irregularity_under_wheels: np.ndarray | None = None,
         max_rail = np.full(len(rail_pts), -np.inf)
     counts = np.zeros(2, dtype=np.int64)
     args_before = (dt, beta, gamma, r.start, v, lags, rtilde, t_M, t_C, t_chol, f0, el_dofs, h, n_el,
-                   train.M, train.C, v_Ainv, v_f0, train.wheel_dof.astype(np.int64), hertz, kh, G, delta0,
+                   train.M, train.C, v_Ainv, v_f0, train.wheel_dof.astype(np.int64), contact_mode, kh, G, delta0,
                    every, P_out, y0_out, rail_dofs, rail_N, u0_rail, centre_rows, n_settle, max_displacement,
                    *state, out_d, out_a, out_lam, out_rail, st_D, st_V, summary, max_rail, counts)
     chunk = max(every, (max(1, n_steps // 100) // every) * every) if progress else n_steps
