@@ -207,10 +207,46 @@ def _run_summary(ds) -> list[str]:
         lines.append(f"warning: linear contact in tension in {a['contact_tension_steps']} steps")
     if a.get("contact_loss_steps"):
         lines.append(f"note: a wheel lost contact in {a['contact_loss_steps']} steps")
-    for key in ("sperling_wz", "iso2631_awb", "en12299_nmvz"):
-        if key in a:
-            lines.append(f"{key}: " + ", ".join(f"{x:.3f}" for x in np.atleast_1d(a[key])))
+    if "sperling_wz" in ds:
+        for v in ds.vehicle.values:
+            for p in ds.carbody_point.values:
+                sel = dict(vehicle=v, carbody_point=p)
+                lines.append(f"comfort, vehicle {v} at {p:g} m: W_z {float(ds.sperling_wz.sel(sel)):.3f}, "
+                             f"a_wb {float(ds.iso2631_awb.sel(sel)):.4f} m/s^2, "
+                             f"N_MV,z {float(ds.en12299_nmvz.sel(sel)):.3f}")
+        if "comfort_notes" in a:
+            lines.append(f"comfort note: {a['comfort_notes']}")
     return lines
+
+
+@main.command()
+@click.argument("result", type=click.Path(exists=True, dir_okay=False))
+@click.option("--json", "as_json", is_flag=True, help="Print a JSON list of objects.")
+def comfort(result: str, as_json: bool) -> None:
+    """Ride comfort of every vehicle and car body point of a RESULT file."""
+    from .comfort import iso2631_reaction, nmv_grade, sperling_grade
+    from .results import comfort_table, read_result
+
+    try:
+        ds = read_result(result)
+    except (OSError, ValueError) as exc:
+        click.echo(f"error: {result}: not a railvti result file ({exc})", err=True)
+        sys.exit(EXIT_INVALID)
+    rows = comfort_table(ds)
+    if not rows:
+        click.echo(f"error: {result}: the record after settle is shorter than one 5 s EN 12299 block", err=True)
+        sys.exit(EXIT_INVALID)
+    keys = ("vehicle", "carbody_point", "sperling_wz", "iso2631_awk", "iso2631_awb", "en12299_nmvz")
+    if as_json:
+        click.echo(json.dumps([{k: (None if r[k] != r[k] else r[k]) for k in keys} for r in rows], indent=2))
+        return
+    click.echo(f"{'vehicle':>7} {'point m':>8} {'W_z':>6} {'a_wk':>8} {'a_wb':>8} {'N_MV,z':>7}  grading")
+    for r in rows:
+        click.echo(f"{r['vehicle']:>7} {r['carbody_point']:8.2f} {r['sperling_wz']:6.3f} {r['iso2631_awk']:8.4f} "
+                   f"{r['iso2631_awb']:8.4f} {r['en12299_nmvz']:7.3f}  W_z: {sperling_grade(r['sperling_wz'])}; "
+                   f"a_wb: {iso2631_reaction(r['iso2631_awb'])}; N_MV: {nmv_grade(r['en12299_nmvz'])}")
+    for note in sorted({n for r in rows for n in r["notes"]}):
+        click.echo(f"note: {note}")
 
 
 @main.command("run")
@@ -471,6 +507,87 @@ def profile(file: str, csv_path: str | None, png_path: str | None, dx: float) ->
         click.echo(f"error: cannot write {exc.filename}: {exc.strerror}", err=True)
         sys.exit(EXIT_INVALID)
 
+
+
+# --- sweep commands ---
+
+
+EXIT_INTERRUPTED = 130
+
+
+@main.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="Output folder: cases/<hash>.nc and .json, summary.csv, summary.nc.")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Processes of the local pool (default: all cores).")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Run on a dask.distributed scheduler (e.g. tcp://host:8786) instead of a local pool.")
+@click.option("--retry-failed", is_flag=True, help="Run again the cases recorded as failed.")
+def sweep(file: str, out_dir: str, workers: int | None, scheduler: str | None, retry_failed: bool) -> None:
+    """Run every case of sweep FILE into DIR (resumable: finished cases are kept)."""
+    import time
+
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from .sweep import SweepInterrupted, load_sweep, run_sweep
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ScenarioWarning)
+            sw = load_sweep(file)
+    except ScenarioError as exc:  # a SweepError is one
+        _track_fail(str(exc).replace("\n", "\nerror: "))
+    for message in sw.warnings:
+        click.echo(f"warning: {message}", err=True)
+
+    client = None
+    if scheduler is not None:
+        try:
+            from distributed import Client
+        except ImportError:
+            click.echo("error: --scheduler needs dask.distributed: pip install 'railvti[dask]' "
+                       "(or dask[distributed])", err=True)
+            sys.exit(EXIT_INVALID)
+        try:
+            client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            click.echo(f"error: cannot connect to the dask scheduler {scheduler}: {exc}", err=True)
+            sys.exit(EXIT_INVALID)
+
+    t0 = time.perf_counter()
+    columns = [TextColumn("[progress.description]{task.description}"), BarColumn(), MofNCompleteColumn(),
+               TextColumn("{task.fields[failed]} failed"), TimeElapsedColumn()]
+    try:
+        with Progress(*columns, transient=False) as bar:
+            task = bar.add_task("cases", total=None, failed=0)
+
+            def progress(done: int, total: int, failed: int) -> None:
+                bar.update(task, completed=done, total=total, failed=failed)
+
+            result = run_sweep(sw, out_dir, workers=workers, progress=progress, dask_client=client,
+                               retry_failed=retry_failed)
+    except SweepInterrupted as exc:
+        click.echo(f"interrupted: {exc.finished} of {exc.total} cases finished and kept in {out_dir}; "
+                   f"resume with: railvti sweep {file} -o {out_dir}", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    except KeyboardInterrupt:
+        click.echo(f"interrupted; resume with: railvti sweep {file} -o {out_dir}", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    except OSError as exc:
+        click.echo(f"error: {exc.filename or out_dir}: {exc.strerror or exc}", err=True)
+        sys.exit(EXIT_INVALID)
+    finally:
+        if client is not None:
+            client.close()
+    wall = time.perf_counter() - t0
+    rate = f"{result.ran / wall * 60:.1f} cases/min" if result.ran else "no cases run"
+    click.echo(f"{len(sw.cases)} cases: {result.ran} run, {result.reused} reused, {result.failed} failed"
+               + (f", {result.lost} lost (rerun to complete)" if result.lost else "")
+               + f"; wall time {wall:.1f} s, {rate}")
+    click.echo(f"summary: {result.csv_path} and {result.nc_path}")
+    if result.lost:
+        sys.exit(1)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -17,7 +17,7 @@ import xarray as xr
 from .integrate import RawRun, run
 from .scenario import Scenario
 
-__all__ = ["simulate", "to_dataset", "write_result", "read_result", "SUMMARY_KEYS"]
+__all__ = ["simulate", "to_dataset", "write_result", "read_result", "comfort_table", "SUMMARY_KEYS", "COMFORT_KEYS"]
 
 SUMMARY_KEYS = (
     "max_abs_carbody_centre_acceleration",
@@ -25,6 +25,9 @@ SUMMARY_KEYS = (
     "min_contact_force",
     "max_rail_displacement",
 )
+
+COMFORT_KEYS = ("sperling_wz", "iso2631_awk", "iso2631_awb", "en12299_nmvz")
+MIN_COMFORT_RECORD = 5.0  # s: one EN 12299 block
 
 _VARIABLES = {
     "carbody_displacement": (("time", "vehicle", "carbody_point"), "m", "car body vertical displacement (down)"),
@@ -88,7 +91,52 @@ def to_dataset(scenario: Scenario, raw: RawRun) -> xr.Dataset:
         "contact_loss_steps": raw.loss_of_contact_steps,
         "settle": scenario.output.settle,
     }
-    return xr.Dataset(data_vars, coords=coords, attrs=attrs)
+    ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
+    rows = comfort_table(ds)
+    if rows:
+        shape = (n_veh, ds.sizes["carbody_point"])
+        for key in COMFORT_KEYS:
+            values = np.array([row[key] for row in rows], dtype=float).reshape(shape)
+            ds[key] = (("vehicle", "carbody_point"), values,
+                       {"units": "1" if key in ("sperling_wz", "en12299_nmvz") else "m s-2",
+                        "long_name": _COMFORT_NAMES[key]})
+        notes = sorted({note for row in rows for note in row["notes"]})
+        if notes:
+            ds.attrs["comfort_notes"] = "; ".join(notes)
+    return ds
+
+
+_COMFORT_NAMES = {
+    "sperling_wz": "Sperling ride index W_z (vertical, B_z filter form)",
+    "iso2631_awk": "ISO 2631-1 W_k weighted r.m.s. acceleration",
+    "iso2631_awb": "ISO 2631-1 / ISO 8041 W_b weighted r.m.s. acceleration",
+    "en12299_nmvz": "EN 12299 vertical comfort index N_MV,z",
+}
+
+
+def comfort_table(ds: xr.Dataset) -> list[dict]:
+    """Comfort indices of every vehicle and car body point of a result, after ``settle``.
+
+    Returns an empty list when the record after ``settle`` is shorter than one 5 s
+    EN 12299 block.  Each row holds ``vehicle``, ``carbody_point`` and the keys of
+    :func:`railvti.comfort.comfort_indices`.
+    """
+    from .comfort import comfort_indices
+
+    t = ds.time.values
+    if t.size < 3:
+        return []
+    dt = float(t[1] - t[0])
+    x = ds.leading_wheelset_position.values
+    keep = (x - x[0]) >= float(ds.attrs.get("settle", 0.0)) - 1e-9
+    if keep.sum() * dt < MIN_COMFORT_RECORD:
+        return []
+    rows = []
+    for vehicle in ds.vehicle.values:
+        for point in ds.carbody_point.values:
+            a = ds.carbody_acceleration.sel(vehicle=vehicle, carbody_point=point).values[keep]
+            rows.append({"vehicle": int(vehicle), "carbody_point": float(point), **comfort_indices(a, dt)})
+    return rows
 
 
 def simulate(scenario: Scenario) -> xr.Dataset:
