@@ -1,0 +1,816 @@
+"""Parameter sweeps: many scenarios from one base, run on all cores or a dask cluster.
+
+A sweep file (TOML, ``docs/sweeps.md``) names a base scenario and the keys to vary::
+
+    base = "scenario.toml"          # relative to the sweep file; or an inline [base] table
+    combine = "grid"                # "grid" (all combinations) or "zip" (element by element)
+    [[vary]]
+    key = "vehicles[0].carbody_bending_stiffness"
+    factors = [0.5, 1, 5, 10]       # multipliers of the base value
+    [[vary]]
+    key = "vehicles[0].flexible_modes"
+    values = [0, 20]                # or range = { start = 0.5, stop = 20, num = 40, scale = "log" }
+
+:func:`load_sweep` validates the file and every case's scenario before anything runs and
+returns a frozen :class:`Sweep`; :func:`run_sweep` runs the cases on any
+:class:`concurrent.futures.Executor` (default: a local process pool on all cores) or a
+dask ``distributed.Client`` and writes, in the output folder ``DIR``:
+
+- ``DIR/cases/<hash>.nc``: each case's result (:func:`railvti.results.write_result`);
+- ``DIR/cases/<hash>.json``: each case's record (status, error, varied values, summary
+  figures), written atomically *after* the ``.nc``: a record means the case is finished;
+- ``DIR/summary.csv`` and ``DIR/summary.nc``: one row per case, in the sweep's case order,
+  rebuilt from the records (so a resumed sweep gives the same bytes as an uninterrupted one).
+
+``<hash>`` is :func:`case_hash`: the first 16 hex digits of the SHA-256 of the case
+scenario's canonical JSON.  Rerunning a sweep into the same folder runs only the cases
+without a record (and, with ``retry_failed``, those whose record says "failed").
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import csv
+import difflib
+import hashlib
+import io
+import itertools
+import json
+import math
+import os
+import tempfile
+import time
+import tomllib
+import traceback
+import warnings
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import numpy as np
+
+from .scenario import Scenario, ScenarioError, ScenarioWarning, get_key, load_scenario, scenario_from_dict, set_key
+
+__all__ = [
+    "SweepError",
+    "SweepInterrupted",
+    "Case",
+    "Sweep",
+    "SweepSummary",
+    "load_sweep",
+    "sweep_from_dict",
+    "case_hash",
+    "run_case",
+    "run_sweep",
+    "summary_columns",
+    "COMFORT_KEYS",
+]
+
+#: Comfort indices put in the summary (``railvti.comfort.comfort_indices`` keys), per vehicle,
+#: at the car body centre point.
+COMFORT_KEYS = ("sperling_wz", "iso2631_awk", "iso2631_awb", "en12299_nmvz")
+
+RECORD_FORMAT = 1
+_TOP_KEYS = ("base", "combine", "vary")
+_VARY_KEYS = ("key", "factors", "values", "range")
+_RANGE_KEYS = ("start", "stop", "num", "scale")
+_MAX_CASE_ERRORS = 5
+
+
+class SweepError(ScenarioError):
+    """An invalid sweep file (or a case of it whose scenario is invalid).
+
+    A :class:`~railvti.scenario.ScenarioError`: ``source`` is the sweep file, ``problems``
+    lists ``(key, what is wrong)`` pairs and the message has one line per problem.
+    """
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """:func:`run_sweep` was interrupted (Ctrl-C); finished cases are kept.
+
+    Attributes
+    ----------
+    finished : int
+        Cases with a record when the sweep stopped.
+    total : int
+        Distinct cases of the sweep.
+    out_dir : pathlib.Path
+        The output folder; run the sweep again into it to resume.
+    """
+
+    def __init__(self, finished: int, total: int, out_dir: Path):
+        self.finished, self.total, self.out_dir = finished, total, Path(out_dir)
+        super().__init__(f"interrupted: {finished} of {total} cases finished in {out_dir}")
+
+
+# --------------------------------------------------------------------------- sweep definition
+
+
+def case_hash(scenario: Scenario) -> str:
+    """The case key: first 16 hex digits of SHA-256 of the scenario's canonical JSON.
+
+    The JSON is :meth:`Scenario.to_dict` (defaults filled in) with sorted keys and compact
+    separators; floats are written by ``repr``, so equal scenarios have equal hashes on
+    every machine.  The railvti version is not part of it.
+    """
+    text = json.dumps(scenario.to_dict(), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+@dataclasses.dataclass(frozen=True)
+class Case:
+    """One case of a sweep.
+
+    Attributes
+    ----------
+    index : int
+        Position in the sweep's case order (0-based).
+    values : dict
+        Varied key path -> value, as in the case's scenario.
+    scenario : Scenario
+        The validated case scenario.
+    hash : str
+        :func:`case_hash` of ``scenario``: the case's file name stem.
+    """
+
+    index: int
+    values: dict
+    scenario: Scenario
+    hash: str
+
+    def label(self) -> str:
+        """``"case 3 (key = value, ...)"`` for messages."""
+        return _label(self.index, self.values)
+
+
+def _label(index: int, values: dict) -> str:
+    return f"case {index} (" + ", ".join(f"{k} = {v!r}" for k, v in values.items()) + ")"
+
+
+@dataclasses.dataclass(frozen=True)
+class Sweep:
+    """A validated sweep: base scenario, varied keys and the list of cases (immutable).
+
+    Attributes
+    ----------
+    source : str
+        The sweep file (or ``"<dict>"``).
+    base : Scenario
+        The base scenario.
+    combine : str
+        ``"grid"`` or ``"zip"``.
+    keys : tuple of str
+        The varied key paths, in file order (the first columns of the summary).
+    cases : tuple of Case
+        Grid: every combination, the last key varying fastest; zip: element by element.
+    warnings : tuple of str
+        Distinct scenario warnings of the base and the cases (also issued once each, as
+        :class:`~railvti.scenario.ScenarioWarning`, by :func:`load_sweep`).
+    """
+
+    source: str
+    base: Scenario
+    combine: str
+    keys: tuple[str, ...]
+    cases: tuple[Case, ...]
+    warnings: tuple[str, ...] = ()
+
+    def __len__(self) -> int:
+        return len(self.cases)
+
+
+def _suggest(name: str, known: Iterable[str]) -> str:
+    known = list(known)
+    close = difflib.get_close_matches(name, known, n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else f"; known keys: {', '.join(known)}"
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _like_base(base_value: Any, value: float) -> Any:
+    """A computed number as the base value's type: integers stay integers when integral."""
+    value = float(value)
+    if isinstance(base_value, int) and not isinstance(base_value, bool) and value.is_integer():
+        return int(value)
+    return value
+
+
+def _vary_values(item: Any, where: str, base_data: dict, fail: Callable[[str, str], None]) -> tuple[str, list] | None:
+    """Validate one ``[[vary]]`` table; return (key, list of values) or None after ``fail``."""
+    if not isinstance(item, dict):
+        fail(where, "must be a table with key and one of factors, values, range")
+        return None
+    bad = False
+    for name in item:
+        if name not in _VARY_KEYS:
+            fail(f"{where}.{name}", "unknown key" + _suggest(name, _VARY_KEYS))
+            bad = True
+    key = item.get("key")
+    if not isinstance(key, str):
+        fail(f"{where}.key", "required key is missing (a dotted key path such as run.speed_kmh)"
+             if key is None else f"must be a string (got {key!r})")
+        return None
+    try:
+        base_value = get_key(base_data, key)
+    except KeyError:
+        fail(f"{where}.key", f"{key!r} is not a key of the base scenario")
+        return None
+    given = [name for name in ("factors", "values", "range") if name in item]
+    if len(given) != 1:
+        fail(f"{where} ({key})", "give exactly one of factors, values, range" + (f" (got {', '.join(given)})" if given
+                                                                                else ""))
+        return None
+    kind = given[0]
+    spec = item[kind]
+    if kind in ("factors", "values"):
+        if not isinstance(spec, list) or not spec:
+            fail(f"{where}.{kind} ({key})", "must be a non-empty list")
+            return None
+        if kind == "values":
+            return key, list(spec)
+        if not _is_number(base_value):
+            fail(f"{where}.factors ({key})", f"the base value {base_value!r} is not a number: give values instead")
+            return None
+        if not all(_is_number(f) and math.isfinite(f) for f in spec):
+            fail(f"{where}.factors ({key})", "must be a list of numbers")
+            return None
+        return key, [_like_base(base_value, base_value * f) for f in spec]
+    # range
+    if not isinstance(spec, dict):
+        fail(f"{where}.range ({key})", "must be a table { start, stop, num, scale }")
+        return None
+    for name in spec:
+        if name not in _RANGE_KEYS:
+            fail(f"{where}.range.{name} ({key})", "unknown key" + _suggest(name, _RANGE_KEYS))
+            bad = True
+    start, stop, num, scale = spec.get("start"), spec.get("stop"), spec.get("num"), spec.get("scale", "linear")
+    for name, v in (("start", start), ("stop", stop)):
+        if not (_is_number(v) and math.isfinite(v)):
+            fail(f"{where}.range.{name} ({key})", "required key is missing" if v is None else f"must be a number (got {v!r})")
+            bad = True
+    if not (isinstance(num, int) and not isinstance(num, bool) and num >= 1):
+        fail(f"{where}.range.num ({key})", "required key is missing" if num is None
+             else f"must be an integer >= 1 (got {num!r})")
+        bad = True
+    if scale not in ("linear", "log"):
+        fail(f"{where}.range.scale ({key})", f'must be "linear" or "log" (got {scale!r})')
+        bad = True
+    if bad:
+        return None
+    if scale == "log" and not (start > 0 and stop > 0):
+        fail(f"{where}.range ({key})", f"a log range needs start and stop > 0 (got {start!r}, {stop!r})")
+        return None
+    if not _is_number(base_value):
+        fail(f"{where}.range ({key})", f"the base value {base_value!r} is not a number: give values instead")
+        return None
+    grid = np.geomspace(start, stop, num) if scale == "log" else np.linspace(start, stop, num)
+    if num >= 2:  # exact end points
+        grid[0], grid[-1] = start, stop
+    return key, [_like_base(base_value, v) for v in grid]
+
+
+def sweep_from_dict(data: dict, source: str = "<dict>", base_dir: str | Path | None = None) -> Sweep:
+    """Validate sweep data (as read from TOML) and build every case.
+
+    Parameters
+    ----------
+    data : dict
+        ``base`` (a scenario file path, relative to ``base_dir``, or a scenario table),
+        ``combine`` (``"grid"``, the default, or ``"zip"``) and ``vary`` (a list of tables
+        ``{key, factors | values | range}``).
+    source : str
+        Name used in error messages (the sweep file).
+    base_dir : path, optional
+        Folder that a relative ``base`` path and an inline base's profile files are
+        resolved against (default: the current folder).
+
+    Raises
+    ------
+    SweepError
+        Naming the sweep file and the key; invalid case scenarios are reported with the case
+        number, its varied values and the scenario's own message (the first few cases).
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ScenarioWarning)
+        sweep = _build_sweep(data, source, base_dir)
+    seen: list[str] = []
+    for w in caught:
+        if not issubclass(w.category, ScenarioWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        elif str(w.message) not in seen:
+            seen.append(str(w.message))
+    for msg in seen:
+        warnings.warn(msg, ScenarioWarning, stacklevel=2)
+    return dataclasses.replace(sweep, warnings=tuple(seen))
+
+
+def _build_sweep(data: dict, source: str, base_dir: str | Path | None) -> Sweep:
+    base_dir = Path(base_dir) if base_dir is not None else Path.cwd()
+    problems: list[tuple[str, str]] = []
+    fail = lambda key, msg: problems.append((key, msg))  # noqa: E731
+    if not isinstance(data, dict):
+        raise SweepError(source, [("", "a sweep must be a table of keys")])
+    for name in data:
+        if name not in _TOP_KEYS:
+            fail(name, "unknown key" + _suggest(name, _TOP_KEYS))
+    combine = data.get("combine", "grid")
+    if combine not in ("grid", "zip"):
+        fail("combine", f'must be "grid" or "zip" (got {combine!r})')
+
+    base_spec = data.get("base")
+    base: Scenario | None = None
+    try:
+        if isinstance(base_spec, str):
+            base = load_scenario(base_dir / base_spec)
+        elif isinstance(base_spec, dict):
+            base = scenario_from_dict(base_spec, source=f"{source} [base]", base_dir=base_dir)
+        else:
+            fail("base", "required key is missing (a scenario file or a [base] table)" if base_spec is None
+                 else f"must be a scenario file name or a table (got {base_spec!r})")
+    except ScenarioError as exc:
+        fail("base", str(exc).replace("\n", "; "))
+
+    vary = data.get("vary")
+    if vary is None:
+        fail("vary", "required: at least one [[vary]] table")
+        vary = []
+    elif not isinstance(vary, list) or not vary:
+        fail("vary", "must be a list of [[vary]] tables, at least one")
+        vary = []
+    if base is None or problems and not vary:
+        raise SweepError(source, problems)
+
+    base_data = base.to_dict()
+    axes: list[tuple[str, list]] = []
+    for i, item in enumerate(vary):
+        got = _vary_values(item, f"vary[{i}]", base_data, fail)
+        if got is None:
+            continue
+        if got[0] in (k for k, _ in axes):
+            fail(f"vary[{i}].key", f"{got[0]!r} is varied twice")
+            continue
+        axes.append(got)
+    if combine == "zip" and len({len(v) for _, v in axes}) > 1:
+        fail("combine", 'a "zip" sweep needs lists of one length: '
+             + ", ".join(f"{k} has {len(v)}" for k, v in axes))
+    if problems:
+        raise SweepError(source, problems)
+
+    keys = tuple(k for k, _ in axes)
+    combos = zip(*(v for _, v in axes)) if combine == "zip" else itertools.product(*(v for _, v in axes))
+    cases: list[Case] = []
+    bad_cases: list[tuple[str, str]] = []
+    n_bad = 0
+    for index, combo in enumerate(combos):
+        label = _label(index, dict(zip(keys, combo)))
+        case_data = base.to_dict()
+        for k, v in zip(keys, combo):
+            set_key(case_data, k, v)
+        try:
+            scenario = scenario_from_dict(case_data, source=label, base_dir=base_dir)
+        except ScenarioError as exc:
+            n_bad += 1
+            if n_bad <= _MAX_CASE_ERRORS:
+                bad_cases += [(label, f"{k}: {m}" if k else m) for k, m in exc.problems]
+            continue
+        canon = scenario.to_dict()
+        values = {k: get_key(canon, k) for k in keys}
+        cases.append(Case(index, values, scenario, case_hash(scenario)))
+    if bad_cases:
+        if n_bad > _MAX_CASE_ERRORS:
+            bad_cases.append(("", f"... {n_bad} invalid cases in all (the first {_MAX_CASE_ERRORS} shown)"))
+        raise SweepError(source, bad_cases)
+    return Sweep(source, base, combine, keys, tuple(cases))
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and validate a sweep TOML file (``docs/sweeps.md``) and build its cases.
+
+    Raises
+    ------
+    SweepError
+        If the file cannot be read, is not TOML, or is not a valid sweep (every message
+        names the file and the key).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SweepError(str(path), [("", f"cannot read the file: {exc.strerror or exc}")]) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SweepError(str(path), [("", f"not valid TOML: {exc}")]) from None
+    return sweep_from_dict(data, source=str(path), base_dir=path.parent)
+
+
+# --------------------------------------------------------------------------- one case
+
+
+def _flatten(name: str, value: Any) -> dict[str, Any]:
+    """``{name: x}`` for a scalar or a one-element array, ``{name[i]: x_i}`` for several."""
+    arr = np.asarray(value)
+    if arr.ndim == 0:
+        return {name: arr.item()}
+    flat = arr.ravel().tolist()
+    if len(flat) == 1:
+        return {name: flat[0]}
+    return {f"{name}[{i}]": x for i, x in enumerate(flat)}
+
+
+def _comfort_figures(ds, scenario: Scenario) -> dict[str, float]:
+    """Comfort indices (:data:`COMFORT_KEYS`) at each vehicle's car body centre point.
+
+    Uses the output samples after ``output.settle`` (as the summary figures do), sampled
+    every ``time_step * output.every``; a vehicle without an output point at ``L/2``, or a
+    record of fewer than 2 samples, gives no indices.
+    """
+    from .comfort import comfort_indices
+
+    r = scenario.run
+    dt = float(ds.attrs["time_step"]) * scenario.output.every
+    n_settle = int(np.ceil(scenario.output.settle / (r.speed_ms * r.time_step) - 1e-9))
+    steps = np.rint(ds["time"].values / r.time_step)
+    keep = steps >= n_settle
+    if keep.sum() < 2:
+        return {}
+    points = np.asarray(ds["carbody_point"].values, dtype=float)
+    per_key: dict[str, list[float]] = {k: [] for k in COMFORT_KEYS}
+    for i, v in enumerate(scenario.vehicles):
+        near = np.flatnonzero(np.abs(points - v.carbody_length / 2) < 1e-9 * v.carbody_length + 1e-12)
+        if near.size == 0:
+            return {}
+        a = ds["carbody_acceleration"].values[keep, i, near[0]]
+        indices = comfort_indices(a, dt)
+        for k in COMFORT_KEYS:
+            per_key[k].append(float(indices[k]))
+    out: dict[str, float] = {}
+    for k in COMFORT_KEYS:
+        out.update(_flatten(k, per_key[k]))
+    return out
+
+
+def case_figures(ds, scenario: Scenario) -> dict[str, Any]:
+    """The summary columns of one result: summary figures, then comfort indices.
+
+    ``max_rail_displacement`` (one value per rail point) becomes one column
+    ``max_rail_displacement`` for one rail point, ``max_rail_displacement[i]`` for several;
+    comfort indices likewise per vehicle.
+    """
+    from .results import SUMMARY_KEYS
+
+    out: dict[str, Any] = {}
+    for name in SUMMARY_KEYS:
+        out.update(_flatten(name, ds.attrs[name]))
+    out.update(_comfort_figures(ds, scenario))
+    return {k: (float(v) if isinstance(v, (float, np.floating)) else v) for k, v in out.items()}
+
+
+def run_case(scenario: Scenario):
+    """Run one case (in a worker): ``(dataset or None, status, error text, figures, seconds)``.
+
+    Any exception of the run (e.g. :class:`railvti.integrate.RunawayError`) is caught and
+    returned as status ``"failed"`` with ``"ExceptionType: message"``; the result is then None.
+    """
+    from .results import simulate
+
+    t0 = time.perf_counter()
+    try:
+        ds = simulate(scenario)
+        figures = case_figures(ds, scenario)
+    except Exception as exc:  # noqa: BLE001 - a failed case is data, not a crash
+        text = f"{type(exc).__name__}: {exc}".strip()
+        return None, "failed", text, {}, time.perf_counter() - t0
+    return ds, "ok", "", figures, time.perf_counter() - t0
+
+
+# --------------------------------------------------------------------------- files
+
+
+def _write_text_atomic(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _case_paths(out_dir: Path, h: str) -> tuple[Path, Path]:
+    return out_dir / "cases" / f"{h}.nc", out_dir / "cases" / f"{h}.json"
+
+
+def _read_record(out_dir: Path, h: str) -> dict | None:
+    """The finished record of case ``h``, or None (missing, unreadable, or ok without its .nc)."""
+    nc, rec = _case_paths(out_dir, h)
+    try:
+        record = json.loads(rec.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(record, dict) or record.get("status") not in ("ok", "failed"):
+        return None
+    if record["status"] == "ok" and not nc.is_file():
+        return None
+    return record
+
+
+def _write_case(out_dir: Path, case: Case, outcome) -> dict:
+    """Write a finished case: its result (if any) first, then its record."""
+    from . import __version__
+    from .results import write_result
+
+    ds, status, error, figures, seconds = outcome
+    nc, rec = _case_paths(out_dir, case.hash)
+    if ds is not None:
+        write_result(ds, nc)
+    record = {
+        "format": RECORD_FORMAT,
+        "case": case.hash,
+        "status": status,
+        "error": error,
+        "values": case.values,
+        "summary": figures,
+        "seconds": seconds,
+        "railvti_version": __version__,
+    }
+    _write_text_atomic(rec, json.dumps(record, indent=1) + "\n")
+    return record
+
+
+def summary_columns(sweep: Sweep, records: dict[str, dict]) -> list[str]:
+    """Column names of the summary: varied keys, figures, comfort, ``status``, ``error``, ``case``.
+
+    Figures appear in the order of ``railvti.results.SUMMARY_KEYS`` then :data:`COMFORT_KEYS`,
+    each with all the indexed columns any record has, in index order.
+    """
+    from .results import SUMMARY_KEYS
+
+    present = {name for r in records.values() for name in r.get("summary", {})}
+
+    def sort_key(name: str):
+        base, _, idx = name.partition("[")
+        return (int(idx.rstrip("]")) if idx else -1)
+
+    figures: list[str] = []
+    for base in (*SUMMARY_KEYS, *COMFORT_KEYS):
+        figures += sorted((n for n in present if n == base or n.startswith(base + "[")), key=sort_key)
+    extra = sorted(present - set(figures))
+    return [*sweep.keys, *figures, *extra, "status", "error", "case"]
+
+
+def _rows(sweep: Sweep, records: dict[str, dict], columns: list[str]) -> list[dict]:
+    rows = []
+    for case in sweep.cases:
+        rec = records.get(case.hash, {})
+        row = {c: None for c in columns}
+        row.update(case.values)
+        row.update(rec.get("summary", {}))
+        row.update(status=rec.get("status", "missing"), error=rec.get("error", ""), case=case.hash)
+        rows.append(row)
+    return rows
+
+
+def _csv_cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, (list, tuple, dict)):
+        return json.dumps(v)
+    return str(v)
+
+
+def _csv_text(rows: list[dict], columns: list[str]) -> str:
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(columns)
+    for row in rows:
+        writer.writerow([_csv_cell(row[c]) for c in columns])
+    return buf.getvalue()
+
+
+def _summary_dataset(sweep: Sweep, rows: list[dict], columns: list[str]):
+    """The summary table as an xarray.Dataset over dimension ``case`` (coordinate: the hashes)."""
+    import xarray as xr
+
+    data_vars = {}
+    for c in columns:
+        if c == "case":
+            continue
+        vals = [row[c] for row in rows]
+        if all(isinstance(v, int) and not isinstance(v, bool) for v in vals):
+            arr = np.array(vals, dtype=np.int64)
+        elif all(v is None or _is_number(v) for v in vals):
+            arr = np.array([math.nan if v is None else float(v) for v in vals], dtype=np.float64)
+        else:
+            arr = np.array([_csv_cell(v) for v in vals], dtype=object).astype(str)
+        attrs = {"long_name": f"varied key {c}" if c in sweep.keys else c}
+        data_vars[c] = ("case", arr, attrs)
+    coords = {"case": ("case", np.array([row["case"] for row in rows], dtype=str),
+                       {"long_name": "case hash (cases/<case>.nc)"})}
+    return xr.Dataset(data_vars, coords=coords, attrs={"sweep": sweep.source, "combine": sweep.combine})
+
+
+def write_summary(sweep: Sweep, out_dir: str | Path) -> tuple[list[dict], list[str]]:
+    """Rebuild ``summary.csv`` and ``summary.nc`` of ``out_dir`` from the case records.
+
+    Returns the rows (one dict per case, in case order) and the column names.  A case
+    without a record has status ``"missing"``.
+    """
+    from .results import write_result
+
+    out_dir = Path(out_dir)
+    records = {c.hash: r for c in sweep.cases if (r := _read_record(out_dir, c.hash)) is not None}
+    columns = summary_columns(sweep, records)
+    rows = _rows(sweep, records, columns)
+    _write_text_atomic(out_dir / "summary.csv", _csv_text(rows, columns))
+    write_result(_summary_dataset(sweep, rows, columns), out_dir / "summary.nc")
+    return rows, columns
+
+
+# --------------------------------------------------------------------------- running
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepSummary:
+    """What :func:`run_sweep` returns.
+
+    Attributes
+    ----------
+    rows : list of dict
+        One row per case in the sweep's case order, column name -> value (the CSV's cells,
+        ``None`` where a failed case has no figure).
+    columns : list of str
+        Column names, in CSV order.
+    ran, reused, failed, lost : int
+        Distinct cases run now, reused from earlier records, failed (in the table, run now
+        or reused) and lost (a worker died or a future was cancelled: no record; rerun).
+    seconds : float
+        Wall time of the run.
+    csv_path, nc_path : pathlib.Path
+        The summary files.
+    """
+
+    rows: list[dict]
+    columns: list[str]
+    ran: int
+    reused: int
+    failed: int
+    lost: int
+    seconds: float
+    csv_path: Path
+    nc_path: Path
+
+    @property
+    def cases_per_minute(self) -> float:
+        """Throughput of the cases run now (NaN if none)."""
+        return self.ran / self.seconds * 60.0 if self.ran and self.seconds > 0 else math.nan
+
+
+def _executor_width(executor: cf.Executor, dask_client=None) -> int:
+    if dask_client is not None:
+        try:
+            return max(1, sum(dask_client.nthreads().values()))
+        except Exception:  # noqa: BLE001
+            return os.cpu_count() or 1
+    return int(getattr(executor, "_max_workers", None) or os.cpu_count() or 1)
+
+
+def _kill_pool(pool: cf.ProcessPoolExecutor) -> None:
+    """Stop our own process pool at once (Ctrl-C): terminate its worker processes."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    for p in procs:
+        p.join(timeout=5)
+
+
+def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = None, workers: int | None = None,
+              progress: Callable[[int, int, int], None] | None = None, dask_client=None,
+              retry_failed: bool = False) -> SweepSummary:
+    """Run every case of ``sweep`` that has no record in ``out_dir`` and write the summary.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        From :func:`load_sweep`.
+    out_dir : path
+        Output folder (created): ``cases/<hash>.nc``, ``cases/<hash>.json``,
+        ``summary.csv``, ``summary.nc``.
+    executor : concurrent.futures.Executor, optional
+        Runs the cases (it must be able to pickle a Scenario).  Default: a
+        :class:`~concurrent.futures.ProcessPoolExecutor` of ``workers`` processes, shut
+        down at the end.  A given executor is left running.
+    workers : int, optional
+        Size of the default process pool (default: all cores).
+    progress : callable, optional
+        ``progress(done, total, failed)``, called once at the start (reused cases count as
+        done) and after each finished case; ``total`` counts distinct cases.
+    dask_client : distributed.Client, optional
+        Run on a dask.distributed cluster (through ``client.get_executor()``); results come
+        back to this process, which writes every file (workers need no shared disk).
+    retry_failed : bool
+        Run again the cases whose record says "failed" (default: a failed record is final).
+
+    Returns
+    -------
+    SweepSummary
+        The table's rows and columns (the CSV and NetCDF are written regardless) and counts.
+
+    Raises
+    ------
+    SweepInterrupted
+        On Ctrl-C (KeyboardInterrupt): no new case is submitted, pending ones are cancelled,
+        finished ones are kept (a record each); the summary is not rewritten.  Run again to
+        resume.
+    """
+    t0 = time.perf_counter()
+    out_dir = Path(out_dir)
+    (out_dir / "cases").mkdir(parents=True, exist_ok=True)
+    distinct: dict[str, Case] = {}
+    for case in sweep.cases:
+        distinct.setdefault(case.hash, case)
+    todo: list[Case] = []
+    failed = 0
+    for h, case in distinct.items():
+        rec = _read_record(out_dir, h)
+        if rec is None or (retry_failed and rec["status"] == "failed"):
+            todo.append(case)
+        elif rec["status"] == "failed":
+            failed += 1
+    total = len(distinct)
+    reused = total - len(todo)
+    done = reused
+    ran = lost = 0
+    if progress:
+        progress(done, total, failed)
+
+    own_pool = None
+    if dask_client is not None:
+        executor = dask_client.get_executor(pure=False)
+    elif executor is None and todo:
+        own_pool = executor = cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1)
+    window = 2 * _executor_width(executor, dask_client) + 1 if todo else 0
+    pending: dict[cf.Future, Case] = {}
+    queue = iter(todo)
+
+    def collect(fut: cf.Future, case: Case) -> None:
+        nonlocal done, ran, failed, lost
+        try:
+            outcome = fut.result()
+        except (cf.CancelledError, cf.BrokenExecutor):
+            lost += 1
+            return
+        except Exception as exc:  # noqa: BLE001 - a worker-side crash outside run_case
+            if type(exc).__name__ in ("KilledWorker", "CommClosedError"):
+                lost += 1
+                return
+            outcome = (None, "failed", f"{type(exc).__name__}: {exc}", {}, math.nan)
+        _write_case(out_dir, case, outcome)
+        done += 1
+        ran += 1
+        failed += outcome[1] == "failed"
+        if progress:
+            progress(done, total, failed)
+
+    try:
+        while True:
+            while len(pending) < window:
+                case = next(queue, None)
+                if case is None:
+                    break
+                pending[executor.submit(run_case, case.scenario)] = case
+            if not pending:
+                break
+            finished, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+            for fut in finished:
+                collect(fut, pending.pop(fut))
+    except KeyboardInterrupt:
+        for fut in pending:
+            fut.cancel()
+        for fut, case in list(pending.items()):
+            if fut.done() and not fut.cancelled():
+                try:
+                    collect(fut, case)
+                except Exception:  # noqa: BLE001 - keep going: we are stopping
+                    traceback.print_exc()
+        if own_pool is not None:
+            _kill_pool(own_pool)
+        elif dask_client is not None:
+            executor.shutdown(wait=False)
+        finished_now = sum(_read_record(out_dir, h) is not None for h in distinct)
+        raise SweepInterrupted(finished_now, total, out_dir) from None
+    finally:
+        if own_pool is not None:
+            own_pool.shutdown(wait=True)
+    rows, columns = write_summary(sweep, out_dir)
+    failed = sum(r["status"] == "failed" for r in {row["case"]: row for row in rows}.values())
+    return SweepSummary(rows, columns, ran, reused, failed, lost, time.perf_counter() - t0,
+                        out_dir / "summary.csv", out_dir / "summary.nc")

@@ -1,0 +1,271 @@
+"""Sweeps: case expansion and validation, equality with single runs, resumption after a
+kill, dask against the process pool, failed cases."""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import tomli_w
+
+import railvti
+from railvti.comfort import comfort_indices
+from railvti.results import SUMMARY_KEYS
+from railvti.scenario import Track
+from railvti.sweep import (
+    SweepError,
+    case_figures,
+    case_hash,
+    load_sweep,
+    run_sweep,
+    sweep_from_dict,
+)
+
+EXAMPLE = Path(railvti.__file__).parent / "presets" / "example.toml"
+
+
+def tiny_base(dsm: bool = False) -> dict:
+    """The example scenario cut down: rigid (or 30 m DSM) track, 2 modes, ~200 steps, a dip."""
+    d = railvti.load_scenario(EXAMPLE).to_dict()
+    d["vehicles"][0]["flexible_modes"] = 2
+    d["output"].pop("rail_points")
+    if dsm:
+        d["track"]["length"] = 30.0
+        d["run"].update(time_step=0.005, start=22.0, end=28.0)
+        pos = 24.0
+    else:
+        for k in Track.DSM_KEYS:
+            d["track"].pop(k, None)
+        d["track"]["model"] = "rigid"
+        d["run"].update(time_step=0.005, start=30.0, end=44.0)
+        pos = 33.0
+    d["irregularity"] = [{"kind": "cosine_dip", "depth": 0.002, "position": pos, "length": 1.0}]
+    return d
+
+
+def write_sweep(folder: Path, vary: list[dict], combine: str = "grid", base: dict | None = None) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "base.toml").write_text(tomli_w.dumps(base or tiny_base()))
+    path = folder / "sweep.toml"
+    path.write_text(tomli_w.dumps({"base": "base.toml", "combine": combine, "vary": vary}))
+    return path
+
+
+GRID = [
+    {"key": "vehicles[0].carbody_bending_stiffness", "factors": [0.5, 5]},
+    {"key": "vehicles[0].flexible_modes", "values": [2, 4]},
+]
+
+
+def read_csv(path: Path) -> list[dict]:
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.fixture(scope="module")
+def thread_pool():
+    with cf.ThreadPoolExecutor(2) as pool:
+        yield pool
+
+
+# --------------------------------------------------------------------------- expansion
+
+
+def test_grid_factors_values_and_integers(tmp_path):
+    sw = load_sweep(write_sweep(tmp_path, GRID))
+    ei = railvti.load_scenario(EXAMPLE).vehicles[0].carbody_bending_stiffness
+    assert sw.keys == ("vehicles[0].carbody_bending_stiffness", "vehicles[0].flexible_modes")
+    assert [tuple(c.values.values()) for c in sw.cases] == [(0.5 * ei, 2), (0.5 * ei, 4), (5 * ei, 2), (5 * ei, 4)]
+    assert all(type(c.values["vehicles[0].flexible_modes"]) is int for c in sw.cases)
+    assert [c.scenario.vehicles[0].flexible_modes for c in sw.cases] == [2, 4, 2, 4]
+    assert len({c.hash for c in sw.cases}) == 4 and all(len(c.hash) == 16 for c in sw.cases)
+    assert sw.cases[1].hash == case_hash(sw.base.with_key("vehicles[0].carbody_bending_stiffness", 0.5 * ei)
+                                         .with_key("vehicles[0].flexible_modes", 4))
+
+
+def test_zip_range_and_integer_factors():
+    base = tiny_base()
+    sw = sweep_from_dict({"base": base, "combine": "zip", "vary": [
+        {"key": "run.speed_kmh", "range": {"start": 10, "stop": 1000, "num": 3, "scale": "log"}},
+        {"key": "vehicles[0].flexible_modes", "factors": [1, 1.5, 2]},
+    ]})
+    assert [c.values["run.speed_kmh"] for c in sw.cases] == pytest.approx([10.0, 100.0, 1000.0], rel=1e-12)
+    assert sw.cases[0].values["run.speed_kmh"] == 10.0 and sw.cases[-1].values["run.speed_kmh"] == 1000.0
+    assert [c.values["vehicles[0].flexible_modes"] for c in sw.cases] == [2, 3, 4]
+    lin = sweep_from_dict({"base": base, "vary": [{"key": "run.speed_kmh", "range": {"start": 40, "stop": 60,
+                                                                                    "num": 5}}]})
+    assert [c.values["run.speed_kmh"] for c in lin.cases] == [40.0, 45.0, 50.0, 55.0, 60.0]
+
+
+@pytest.mark.parametrize("data, key, words", [
+    ({"vary": [{"key": "run.speed_kmh", "values": [40]}], "combin": "grid"}, "combin", "did you mean 'combine'"),
+    ({"vary": [{"key": "run.sped_kmh", "values": [40]}]}, "vary[0].key", "not a key of the base scenario"),
+    ({"vary": [{"key": "run.speed_kmh", "values": [40], "factors": [1]}]}, "vary[0] (run.speed_kmh)",
+     "exactly one of factors, values, range"),
+    ({"vary": [{"key": "run.speed_kmh"}]}, "vary[0] (run.speed_kmh)", "exactly one of"),
+    ({"vary": [{"key": "contact.model", "factors": [2]}]}, "vary[0].factors (contact.model)", "not a number"),
+    ({"combine": "zip", "vary": [{"key": "run.speed_kmh", "values": [40, 50]},
+                                 {"key": "run.time_step", "values": [0.005]}]}, "combine", "one length"),
+    ({"vary": [{"key": "run.speed_kmh", "range": {"start": 1, "stop": 2, "num": 3, "scale": "log10"}}]},
+     "vary[0].range.scale (run.speed_kmh)", '"linear" or "log"'),
+    ({"vary": [{"key": "run.speed_kmh", "value": [40]}]}, "vary[0].value", "did you mean 'values'"),
+    ({"vary": [{"key": "run.end", "values": [40.0, 500.0]}]}, "case 1 (run.end = 500.0)", "outside the track"),
+    ({"vary": [{"key": "vehicles[0].flexible_modes", "factors": [0.25]}]}, "case 0 (vehicles[0].flexible_modes = 0.5)",
+     "must be an integer"),
+])
+def test_validation_errors_name_file_and_key(tmp_path, data, key, words):
+    folder = tmp_path / "s"
+    folder.mkdir()
+    (folder / "base.toml").write_text(tomli_w.dumps(tiny_base()))
+    path = folder / "sweep.toml"
+    path.write_text(tomli_w.dumps({"base": "base.toml", **data}))
+    with pytest.raises(SweepError) as info:
+        load_sweep(path)
+    msg = str(info.value)
+    assert msg.startswith(str(path)) and f"{key}: " in msg and words in msg, msg
+
+
+def test_cli_bad_sweep_exits_2_without_traceback(tmp_path):
+    path = write_sweep(tmp_path, [{"key": "vehicles[0].nonsense", "values": [1]}])
+    res = subprocess.run([sys.executable, "-m", "railvti.cli", "sweep", str(path), "-o", str(tmp_path / "o")],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2
+    assert res.stderr.strip() == f"error: {path}: vary[0].key: 'vehicles[0].nonsense' is not a key of the base scenario"
+
+
+# --------------------------------------------------------------------------- running
+
+
+def test_sweep_equals_single_runs(tmp_path, thread_pool):
+    sw = load_sweep(write_sweep(tmp_path, GRID))
+    calls = []
+    out = run_sweep(sw, tmp_path / "out", executor=thread_pool, progress=lambda *a: calls.append(a))
+    assert (out.ran, out.reused, out.failed) == (4, 0, 0)
+    assert calls[0] == (0, 4, 0) and calls[-1] == (4, 4, 0)
+    rows = read_csv(out.csv_path)
+    assert list(rows[0]) == out.columns
+    assert out.columns[:2] == list(sw.keys) and out.columns[-3:] == ["status", "error", "case"]
+    assert {"max_abs_carbody_centre_acceleration", "max_contact_force", "min_contact_force",
+            "max_rail_displacement", "sperling_wz", "iso2631_awk", "iso2631_awb", "en12299_nmvz"} <= set(out.columns)
+    for case, row, prow in zip(sw.cases, rows, out.rows):
+        ds = railvti.simulate(case.scenario)
+        centre = ds.carbody_acceleration.sel(vehicle=1, carbody_point=12.25).values
+        comfort = comfort_indices(centre, ds.attrs["time_step"])
+        alone = {k: float(np.squeeze(ds.attrs[k])) for k in SUMMARY_KEYS}
+        alone.update({k: comfort[k] for k in ("sperling_wz", "iso2631_awk", "iso2631_awb", "en12299_nmvz")})
+        assert case_figures(ds, case.scenario).keys() == alone.keys()
+        assert row["status"] == "ok" and row["case"] == case.hash and row["error"] == ""
+        for name, value in alone.items():
+            assert row[name] == repr(value)
+            assert prow[name] == value or (np.isnan(value) and np.isnan(prow[name]))
+        for key in sw.keys:
+            v = case.values[key]
+            assert row[key] == (repr(v) if isinstance(v, float) else str(v))
+        stored = railvti.read_result(tmp_path / "out" / "cases" / f"{case.hash}.nc")
+        np.testing.assert_array_equal(stored.carbody_acceleration.values, ds.carbody_acceleration.values)
+        record = json.loads((tmp_path / "out" / "cases" / f"{case.hash}.json").read_text())
+        assert record["status"] == "ok" and record["summary"]["max_contact_force"] == ds.attrs["max_contact_force"]
+    summary = railvti.read_result(out.nc_path)
+    assert list(summary.case.values) == [c.hash for c in sw.cases]
+    np.testing.assert_array_equal(summary["vehicles[0].flexible_modes"].values, [2, 4, 2, 4])
+    # rerun: everything reused, same bytes
+    before = out.csv_path.read_bytes()
+    again = run_sweep(sw, tmp_path / "out", executor=thread_pool)
+    assert (again.ran, again.reused) == (0, 4) and again.csv_path.read_bytes() == before
+
+
+def test_failed_case_is_recorded_and_others_finish(tmp_path, thread_pool, monkeypatch):
+    sw = load_sweep(write_sweep(tmp_path, [{"key": "vehicles[0].flexible_modes", "values": [2, 3, 4]}]))
+    import railvti.results
+    from railvti.integrate import RunawayError
+
+    real = railvti.results.simulate
+
+    def flaky(scenario):
+        if scenario.vehicles[0].flexible_modes == 3:
+            raise RunawayError("displacement ran away at step 17")
+        return real(scenario)
+
+    monkeypatch.setattr(railvti.results, "simulate", flaky)
+    out = run_sweep(sw, tmp_path / "out", executor=thread_pool)
+    assert (out.ran, out.failed) == (3, 1)
+    rows = read_csv(out.csv_path)
+    assert [r["status"] for r in rows] == ["ok", "failed", "ok"]
+    assert rows[1]["error"] == "RunawayError: displacement ran away at step 17"
+    assert rows[1]["max_contact_force"] == "" and rows[0]["max_contact_force"] != ""
+    assert not (tmp_path / "out" / "cases" / f"{sw.cases[1].hash}.nc").exists()
+    # a failed record is final ... unless retry_failed
+    assert run_sweep(sw, tmp_path / "out", executor=thread_pool).ran == 0
+    monkeypatch.setattr(railvti.results, "simulate", real)
+    retried = run_sweep(sw, tmp_path / "out", executor=thread_pool, retry_failed=True)
+    assert (retried.ran, retried.reused, retried.failed) == (1, 2, 0)
+
+
+def test_process_pool_and_dask_give_the_same_table(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    sw = load_sweep(write_sweep(tmp_path, GRID, base=tiny_base(dsm=True)))
+    pool = run_sweep(sw, tmp_path / "pool", workers=2)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cl, \
+            distributed.Client(cl) as client:
+        dask = run_sweep(sw, tmp_path / "dask", dask_client=client)
+    assert (pool.ran, dask.ran, dask.failed) == (4, 4, 0)
+    assert (tmp_path / "dask" / "summary.csv").read_bytes() == (tmp_path / "pool" / "summary.csv").read_bytes()
+
+
+SLOW_SITECUSTOMIZE = """
+import os
+if os.environ.get("RAILVTI_TEST_SLOW_CASE"):
+    import time
+    import railvti.results as _r
+    _simulate = _r.simulate
+    def _slow(scenario):
+        time.sleep(float(os.environ["RAILVTI_TEST_SLOW_CASE"]))
+        return _simulate(scenario)
+    _r.simulate = _slow
+"""
+
+
+def _sweep_cmd(path: Path, out: Path) -> list[str]:
+    return [sys.executable, "-m", "railvti.cli", "sweep", str(path), "-o", str(out), "--workers", "1"]
+
+
+def test_killed_sweep_resumes_to_the_same_table(tmp_path):
+    path = write_sweep(tmp_path, [{"key": "vehicles[0].carbody_bending_stiffness", "factors": [0.5, 1, 2]},
+                                  {"key": "vehicles[0].flexible_modes", "values": [2, 3]}])
+    hook = tmp_path / "hook"
+    hook.mkdir()
+    (hook / "sitecustomize.py").write_text(SLOW_SITECUSTOMIZE)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(hook), os.environ.get("PYTHONPATH", "")]),
+               RAILVTI_TEST_SLOW_CASE="0.4")
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(_sweep_cmd(path, out), env=env, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while not list((out / "cases").glob("*.json")) and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.01)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its pool workers (our own session)
+        proc.wait()
+    done = len(list((out / "cases").glob("*.json")))
+    assert 1 <= done < 6 and not (out / "summary.csv").exists()
+
+    res = subprocess.run(_sweep_cmd(path, out), capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert f"{6 - done} run, {done} reused, 0 failed" in res.stdout
+    ref = subprocess.run(_sweep_cmd(path, tmp_path / "ref"), capture_output=True, text=True, timeout=120)
+    assert ref.returncode == 0, ref.stderr
+    rows = read_csv(out / "summary.csv")
+    assert len(rows) == 6 and len({r["case"] for r in rows}) == 6 and all(r["status"] == "ok" for r in rows)
+    assert len(list((out / "cases").glob("*.json"))) == 6 and len(list((out / "cases").glob("*.nc"))) == 6
+    assert (out / "summary.csv").read_bytes() == (tmp_path / "ref" / "summary.csv").read_bytes()
