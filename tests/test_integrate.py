@@ -282,3 +282,24 @@ def test_runaway_stops_with_error_and_no_file(example_dict, tmp_path):
     assert r.exit_code == 1, r.output
     assert "blew up" in r.output and "Traceback" not in r.output
     assert not out.exists() and not list(tmp_path.glob("*.part"))
+
+
+def test_comfort_time_domain_equals_frequency_domain(example_dict):
+    """Car body on the rigid track over a harmonic profile: comfort indices of the simulated steady
+    state equal those of the frequency-domain amplitude |w^2 X| weighted analytically."""
+    from railvti.comfort import comfort_indices, weighting
+
+    sc = rigid_track_scenario(example_dict, dt=0.005)
+    wavelength, amp = 30.0, 1e-3  # 1 Hz at 30 m/s
+    r, t = harmonic_input(sc, wavelength, amp)
+    raw = run(sc, irregularity_under_wheels=r)
+    X, _, w = frequency_response(sc, wavelength, amp, raw.contact_stiffness)
+    f = w / (2 * np.pi)
+    A = w**2 * abs(X[0])
+    sel = (t >= 20.0) & (t < 30.0 - 1e-9)  # ten whole periods
+    got = comfort_indices(raw.carbody_acceleration[sel, 0, 0], sc.run.time_step)
+    rms = A / np.sqrt(2)
+    assert got["iso2631_awb"] == pytest.approx(rms * abs(weighting("b", f)), rel=5e-3)
+    assert got["iso2631_awk"] == pytest.approx(rms * abs(weighting("k", f)), rel=5e-3)
+    assert got["sperling_wz"] == pytest.approx(4.42 * (rms * abs(weighting("sperling-z", f))) ** 0.3, rel=2e-3)
+    assert got["en12299_nmvz"] == pytest.approx(6 * rms * abs(weighting("b-en12299", f)), rel=5e-3)
