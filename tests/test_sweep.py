@@ -20,7 +20,7 @@ import tomli_w
 
 import railvti
 from railvti.comfort import comfort_indices
-from railvti.results import SUMMARY_KEYS
+from railvti.results import COMFORT_KEYS, SUMMARY_KEYS
 from railvti.scenario import Track
 from railvti.sweep import (
     SweepError,
@@ -35,7 +35,8 @@ EXAMPLE = Path(railvti.__file__).parent / "presets" / "example.toml"
 
 
 def tiny_base(dsm: bool = False) -> dict:
-    """The example scenario cut down: rigid (or 30 m DSM) track, 2 modes, ~200 steps, a dip."""
+    """The example scenario cut down, 2 modes, dt 5 ms, one dip: a rigid track and 5.4 s
+    (1080 steps: enough for the comfort indices), or a 30 m DSM track and 0.43 s (87 steps)."""
     d = railvti.load_scenario(EXAMPLE).to_dict()
     d["vehicles"][0]["flexible_modes"] = 2
     d["output"].pop("rail_points")
@@ -47,7 +48,7 @@ def tiny_base(dsm: bool = False) -> dict:
         for k in Track.DSM_KEYS:
             d["track"].pop(k, None)
         d["track"]["model"] = "rigid"
-        d["run"].update(time_step=0.005, start=30.0, end=44.0)
+        d["run"].update(time_step=0.005, start=25.0, end=100.0)
         pos = 33.0
     d["irregularity"] = [{"kind": "cosine_dip", "depth": 0.002, "position": pos, "length": 1.0}]
     return d
@@ -162,7 +163,8 @@ def test_sweep_equals_single_runs(tmp_path, thread_pool):
         centre = ds.carbody_acceleration.sel(vehicle=1, carbody_point=12.25).values
         comfort = comfort_indices(centre, ds.attrs["time_step"])
         alone = {k: float(np.squeeze(ds.attrs[k])) for k in SUMMARY_KEYS}
-        alone.update({k: comfort[k] for k in ("sperling_wz", "iso2631_awk", "iso2631_awb", "en12299_nmvz")})
+        alone.update({k: comfort[k] for k in COMFORT_KEYS})
+        assert alone["sperling_wz"] > 0 and alone["en12299_nmvz"] > 0
         assert case_figures(ds, case.scenario).keys() == alone.keys()
         assert row["status"] == "ok" and row["case"] == case.hash and row["error"] == ""
         for name, value in alone.items():

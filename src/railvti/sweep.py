@@ -49,6 +49,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
+from .results import COMFORT_KEYS, SUMMARY_KEYS, write_result
 from .scenario import Scenario, ScenarioError, ScenarioWarning, get_key, load_scenario, scenario_from_dict, set_key
 
 __all__ = [
@@ -63,12 +64,10 @@ __all__ = [
     "run_case",
     "run_sweep",
     "summary_columns",
-    "COMFORT_KEYS",
+    "write_summary",
+    "case_figures",
 ]
 
-#: Comfort indices put in the summary (``railvti.comfort.comfort_indices`` keys), per vehicle,
-#: at the car body centre point.
-COMFORT_KEYS = ("sperling_wz", "iso2631_awk", "iso2631_awb", "en12299_nmvz")
 
 RECORD_FORMAT = 1
 _TOP_KEYS = ("base", "combine", "vary")
@@ -421,31 +420,22 @@ def _flatten(name: str, value: Any) -> dict[str, Any]:
 
 
 def _comfort_figures(ds, scenario: Scenario) -> dict[str, float]:
-    """Comfort indices (:data:`COMFORT_KEYS`) at each vehicle's car body centre point.
+    """Comfort indices (:data:`railvti.results.COMFORT_KEYS`) of each vehicle at its car body centre point.
 
-    Uses the output samples after ``output.settle`` (as the summary figures do), sampled
-    every ``time_step * output.every``; a vehicle without an output point at ``L/2``, or a
-    record of fewer than 2 samples, gives no indices.
+    Taken from the result's comfort variables (``railvti.results``: computed over the
+    record after ``output.settle`` when it is at least one 5 s EN 12299 block long); none
+    when the result has none, or a vehicle has no output point at ``L/2``.
     """
-    from .comfort import comfort_indices
-
-    r = scenario.run
-    dt = float(ds.attrs["time_step"]) * scenario.output.every
-    n_settle = int(np.ceil(scenario.output.settle / (r.speed_ms * r.time_step) - 1e-9))
-    steps = np.rint(ds["time"].values / r.time_step)
-    keep = steps >= n_settle
-    if keep.sum() < 2:
+    if any(k not in ds for k in COMFORT_KEYS):
         return {}
     points = np.asarray(ds["carbody_point"].values, dtype=float)
     per_key: dict[str, list[float]] = {k: [] for k in COMFORT_KEYS}
     for i, v in enumerate(scenario.vehicles):
-        near = np.flatnonzero(np.abs(points - v.carbody_length / 2) < 1e-9 * v.carbody_length + 1e-12)
+        near = np.flatnonzero(np.abs(points - v.carbody_length / 2) <= 1e-9 * v.carbody_length)
         if near.size == 0:
             return {}
-        a = ds["carbody_acceleration"].values[keep, i, near[0]]
-        indices = comfort_indices(a, dt)
         for k in COMFORT_KEYS:
-            per_key[k].append(float(indices[k]))
+            per_key[k].append(float(ds[k].values[i, near[0]]))
     out: dict[str, float] = {}
     for k in COMFORT_KEYS:
         out.update(_flatten(k, per_key[k]))
@@ -459,8 +449,6 @@ def case_figures(ds, scenario: Scenario) -> dict[str, Any]:
     ``max_rail_displacement`` for one rail point, ``max_rail_displacement[i]`` for several;
     comfort indices likewise per vehicle.
     """
-    from .results import SUMMARY_KEYS
-
     out: dict[str, Any] = {}
     for name in SUMMARY_KEYS:
         out.update(_flatten(name, ds.attrs[name]))
@@ -474,7 +462,7 @@ def run_case(scenario: Scenario):
     Any exception of the run (e.g. :class:`railvti.integrate.RunawayError`) is caught and
     returned as status ``"failed"`` with ``"ExceptionType: message"``; the result is then None.
     """
-    from .results import simulate
+    from .results import simulate  # looked up per call (a test hook may wrap it)
 
     t0 = time.perf_counter()
     try:
@@ -522,8 +510,6 @@ def _read_record(out_dir: Path, h: str) -> dict | None:
 def _write_case(out_dir: Path, case: Case, outcome) -> dict:
     """Write a finished case: its result (if any) first, then its record."""
     from . import __version__
-    from .results import write_result
-
     ds, status, error, figures, seconds = outcome
     nc, rec = _case_paths(out_dir, case.hash)
     if ds is not None:
@@ -545,11 +531,9 @@ def _write_case(out_dir: Path, case: Case, outcome) -> dict:
 def summary_columns(sweep: Sweep, records: dict[str, dict]) -> list[str]:
     """Column names of the summary: varied keys, figures, comfort, ``status``, ``error``, ``case``.
 
-    Figures appear in the order of ``railvti.results.SUMMARY_KEYS`` then :data:`COMFORT_KEYS`,
+    Figures appear in the order of ``railvti.results.SUMMARY_KEYS`` then :data:`railvti.results.COMFORT_KEYS`,
     each with all the indexed columns any record has, in index order.
     """
-    from .results import SUMMARY_KEYS
-
     present = {name for r in records.values() for name in r.get("summary", {})}
 
     def sort_key(name: str):
@@ -622,8 +606,6 @@ def write_summary(sweep: Sweep, out_dir: str | Path) -> tuple[list[dict], list[s
     Returns the rows (one dict per case, in case order) and the column names.  A case
     without a record has status ``"missing"``.
     """
-    from .results import write_result
-
     out_dir = Path(out_dir)
     records = {c.hash: r for c in sweep.cases if (r := _read_record(out_dir, c.hash)) is not None}
     columns = summary_columns(sweep, records)
