@@ -182,3 +182,15 @@ def test_check_and_modes_cli():
     assert any(m["motion"] == "carbody bending 1" for m in v["modes"])
     r = CliRunner().invoke(main, ["modes", str(EXAMPLE)])
     assert r.exit_code == 0 and "carbody bending 1" in r.output
+
+
+def test_measured_profile_must_cover_the_wheels(example_dict, tmp_path):
+    (tmp_path / "short.csv").write_text("x,r\n0,0\n50,0.001\n100,0\n")
+    data = copy.deepcopy(example_dict)
+    data["irregularity"] = [{"kind": "profile", "file": "short.csv"}]
+    with pytest.raises(ScenarioError, match=r"irregularity\[0\].file: .*short.csv: the measured profile covers "
+                                            r"x = 0 .. 100 m, but the wheels run over 10 .. 120"):
+        scenario_from_dict(data, source="case.toml", base_dir=tmp_path)
+    (tmp_path / "long.csv").write_text("x,r\n0,0\n80,0.001\n160,0\n")
+    data["irregularity"] = [{"kind": "profile", "file": "long.csv"}]
+    assert scenario_from_dict(data, base_dir=tmp_path).irregularity[0].kind == "profile"

@@ -639,6 +639,18 @@ def _semantic_problems(s: Scenario) -> list[tuple[str, str]]:
                     add("run.start" if lo < 0 else "run.end",
                         f"wheelset {wheel} (vehicle {i + 1}, wheelset {j + 1}) would run over {lo:g} .. {hi:g} m, "
                         f"outside the track (0 .. {rail_len:g} m)")
+        measured = [(k, irr) for k, irr in enumerate(s.irregularity) if isinstance(irr, ProfileIrregularity)]
+        if measured and not out:
+            from .irregularity import ProfileError, build_profile
+
+            lo, hi = r.start - max(s.wheelset_lags), x_last
+            for k, irr in measured:
+                try:
+                    problem = build_profile([irr]).coverage_problem(lo, hi)
+                except ProfileError as exc:
+                    problem = str(exc)
+                if problem:
+                    add(f"irregularity[{k}].file", problem)
     return out
 
 
