@@ -215,13 +215,20 @@ def test_failed_case_is_recorded_and_others_finish(tmp_path, thread_pool, monkey
 
 def test_process_pool_and_dask_give_the_same_table(tmp_path):
     distributed = pytest.importorskip("distributed")
-    sw = load_sweep(write_sweep(tmp_path, GRID, base=tiny_base(dsm=True)))
+    path = write_sweep(tmp_path, GRID, base=tiny_base(dsm=True))
+    sw = load_sweep(path)
     pool = run_sweep(sw, tmp_path / "pool", workers=2)
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cl, \
-            distributed.Client(cl) as client:
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp",
+                                  dashboard_address=None) as cl, distributed.Client(cl) as client:
         dask = run_sweep(sw, tmp_path / "dask", dask_client=client)
-    assert (pool.ran, dask.ran, dask.failed) == (4, 4, 0)
-    assert (tmp_path / "dask" / "summary.csv").read_bytes() == (tmp_path / "pool" / "summary.csv").read_bytes()
+        assert (pool.ran, dask.ran, dask.failed) == (4, 4, 0)
+        assert (tmp_path / "dask" / "summary.csv").read_bytes() == (tmp_path / "pool" / "summary.csv").read_bytes()
+        # the command line on the same scheduler (its worker is a thread of this process)
+        res = subprocess.run([sys.executable, "-m", "railvti.cli", "sweep", str(path), "-o", str(tmp_path / "cli"),
+                              "--scheduler", cl.scheduler_address], capture_output=True, text=True, timeout=120)
+        assert res.returncode == 0, res.stderr
+        assert "4 cases: 4 run, 0 reused, 0 failed" in res.stdout
+    assert (tmp_path / "cli" / "summary.csv").read_bytes() == (tmp_path / "pool" / "summary.csv").read_bytes()
 
 
 SLOW_SITECUSTOMIZE = """
@@ -241,9 +248,23 @@ def _sweep_cmd(path: Path, out: Path) -> list[str]:
     return [sys.executable, "-m", "railvti.cli", "sweep", str(path), "-o", str(out), "--workers", "1"]
 
 
-def test_killed_sweep_resumes_to_the_same_table(tmp_path):
-    path = write_sweep(tmp_path, [{"key": "vehicles[0].carbody_bending_stiffness", "factors": [0.5, 1, 2]},
-                                  {"key": "vehicles[0].flexible_modes", "values": [2, 3]}])
+SIX = [{"key": "vehicles[0].carbody_bending_stiffness", "factors": [0.5, 1, 2]},
+       {"key": "vehicles[0].flexible_modes", "values": [2, 3]}]
+
+
+@pytest.fixture(scope="module")
+def uninterrupted_csv(tmp_path_factory) -> bytes:
+    """summary.csv of the six-case sweep run in one go by the command line."""
+    folder = tmp_path_factory.mktemp("uninterrupted")
+    ref = subprocess.run(_sweep_cmd(write_sweep(folder, SIX), folder / "ref"), capture_output=True, text=True,
+                         timeout=120)
+    assert ref.returncode == 0, ref.stderr
+    return (folder / "ref" / "summary.csv").read_bytes()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT], ids=["killed", "ctrl-c"])
+def test_interrupted_sweep_resumes_to_the_same_table(tmp_path, sig, uninterrupted_csv):
+    path = write_sweep(tmp_path, SIX)
     hook = tmp_path / "hook"
     hook.mkdir()
     (hook / "sitecustomize.py").write_text(SLOW_SITECUSTOMIZE)
@@ -251,23 +272,27 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path):
                RAILVTI_TEST_SLOW_CASE="0.4")
     out = tmp_path / "killed"
     proc = subprocess.Popen(_sweep_cmd(path, out), env=env, start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 60
         while not list((out / "cases").glob("*.json")) and time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.01)
+        os.killpg(proc.pid, sig)  # like Ctrl-C in a terminal: the whole (our own) process group
+        _, err = proc.communicate(timeout=30)
     finally:
-        os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its pool workers (our own session)
-        proc.wait()
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
     done = len(list((out / "cases").glob("*.json")))
     assert 1 <= done < 6 and not (out / "summary.csv").exists()
+    if sig == signal.SIGINT:
+        assert proc.returncode == 130
+        assert f"resume with: railvti sweep {path} -o {out}" in err and f"{done} of 6 cases finished" in err
 
     res = subprocess.run(_sweep_cmd(path, out), capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     assert f"{6 - done} run, {done} reused, 0 failed" in res.stdout
-    ref = subprocess.run(_sweep_cmd(path, tmp_path / "ref"), capture_output=True, text=True, timeout=120)
-    assert ref.returncode == 0, ref.stderr
     rows = read_csv(out / "summary.csv")
     assert len(rows) == 6 and len({r["case"] for r in rows}) == 6 and all(r["status"] == "ok" for r in rows)
     assert len(list((out / "cases").glob("*.json"))) == 6 and len(list((out / "cases").glob("*.nc"))) == 6
-    assert (out / "summary.csv").read_bytes() == (tmp_path / "ref" / "summary.csv").read_bytes()
+    assert (out / "summary.csv").read_bytes() == uninterrupted_csv

@@ -39,6 +39,8 @@ import itertools
 import json
 import math
 import os
+import signal
+import sys
 import tempfile
 import time
 import tomllib
@@ -663,6 +665,24 @@ def _executor_width(executor: cf.Executor, dask_client=None) -> int:
     return int(getattr(executor, "_max_workers", None) or os.cpu_count() or 1)
 
 
+def _pool_worker_init(parent_pid: int) -> None:
+    """Set up a worker of our own process pool.
+
+    It ignores Ctrl-C (the sweep's process handles it and stops the pool) and, on Linux,
+    asks for SIGTERM when its parent dies, so a killed sweep leaves no orphan workers.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent_pid:  # the parent died before prctl
+        os._exit(1)
+
+
 def _kill_pool(pool: cf.ProcessPoolExecutor) -> None:
     """Stop our own process pool at once (Ctrl-C): terminate its worker processes."""
     procs = list((getattr(pool, "_processes", None) or {}).values())
@@ -716,6 +736,8 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = 
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
     (out_dir / "cases").mkdir(parents=True, exist_ok=True)
+    for stale in (out_dir / "cases").glob(".*.part"):  # left by a killed run
+        stale.unlink(missing_ok=True)
     distinct: dict[str, Case] = {}
     for case in sweep.cases:
         distinct.setdefault(case.hash, case)
@@ -738,7 +760,8 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = 
     if dask_client is not None:
         executor = dask_client.get_executor(pure=False)
     elif executor is None and todo:
-        own_pool = executor = cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1)
+        own_pool = executor = cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1,
+                                                     initializer=_pool_worker_init, initargs=(os.getpid(),))
     window = 2 * _executor_width(executor, dask_client) + 1 if todo else 0
     pending: dict[cf.Future, Case] = {}
     queue = iter(todo)
