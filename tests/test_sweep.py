@@ -106,6 +106,12 @@ def test_zip_range_and_integer_factors():
     lin = sweep_from_dict({"base": base, "vary": [{"key": "run.speed_kmh", "range": {"start": 40, "stop": 60,
                                                                                     "num": 5}}]})
     assert [c.values["run.speed_kmh"] for c in lin.cases] == [40.0, 45.0, 50.0, 55.0, 60.0]
+    ei = railvti.scenario_from_dict(base).vehicles[0].carbody_bending_stiffness
+    fr = sweep_from_dict({"base": base, "vary": [{"key": "vehicles[0].carbody_bending_stiffness",
+                                                  "factors": {"start": 0.25, "stop": 16, "num": 4, "scale": "log"}}]})
+    assert [c.values["vehicles[0].carbody_bending_stiffness"] for c in fr.cases] == pytest.approx(
+        [0.25 * ei, ei, 4 * ei, 16 * ei], rel=1e-12)
+    assert fr.cases[-1].values["vehicles[0].carbody_bending_stiffness"] == 16 * ei
 
 
 @pytest.mark.parametrize("data, key, words", [
@@ -120,6 +126,10 @@ def test_zip_range_and_integer_factors():
     ({"vary": [{"key": "run.speed_kmh", "range": {"start": 1, "stop": 2, "num": 3, "scale": "log10"}}]},
      "vary[0].range.scale (run.speed_kmh)", '"linear" or "log"'),
     ({"vary": [{"key": "run.speed_kmh", "value": [40]}]}, "vary[0].value", "did you mean 'values'"),
+    ({"vary": [{"key": "run.speed_kmh", "factors": {"start": 0, "stop": 2, "num": 3, "scale": "log"}}]},
+     "vary[0].factors (run.speed_kmh)", "a log range needs start and stop > 0"),
+    ({"vary": [{"key": "run.speed_kmh", "range": {"start": 1, "stop": 2}}]}, "vary[0].range.num (run.speed_kmh)",
+     "required key is missing"),
     ({"vary": [{"key": "run.end", "values": [40.0, 500.0]}]}, "case 1 (run.end = 500.0)", "outside the track"),
     ({"vary": [{"key": "vehicles[0].flexible_modes", "factors": [0.25]}]}, "case 0 (vehicles[0].flexible_modes = 0.5)",
      "must be an integer"),

@@ -198,16 +198,55 @@ def _like_base(base_value: Any, value: float) -> Any:
     return value
 
 
+def _range_numbers(spec: Any, where: str, key: str, fail: Callable[[str, str], None]) -> list[float] | None:
+    """The numbers of a range table ``{start, stop, num, scale}``, or None after ``fail``.
+
+    ``scale = "linear"`` (default) gives ``numpy.linspace``, ``"log"`` ``numpy.geomspace``
+    (start and stop > 0); both end points are exactly ``start`` and ``stop``.
+    """
+    if not isinstance(spec, dict):
+        fail(f"{where} ({key})", "must be a table { start, stop, num, scale }")
+        return None
+    ok = True
+    for name in spec:
+        if name not in _RANGE_KEYS:
+            fail(f"{where}.{name} ({key})", "unknown key" + _suggest(name, _RANGE_KEYS))
+            ok = False
+    start, stop, num, scale = spec.get("start"), spec.get("stop"), spec.get("num"), spec.get("scale", "linear")
+    for name, v in (("start", start), ("stop", stop)):
+        if not (_is_number(v) and math.isfinite(v)):
+            fail(f"{where}.{name} ({key})", "required key is missing" if v is None else f"must be a number (got {v!r})")
+            ok = False
+    if not (isinstance(num, int) and not isinstance(num, bool) and num >= 1):
+        fail(f"{where}.num ({key})", "required key is missing" if num is None else f"must be an integer >= 1 (got {num!r})")
+        ok = False
+    if scale not in ("linear", "log"):
+        fail(f"{where}.scale ({key})", f'must be "linear" or "log" (got {scale!r})')
+        ok = False
+    if ok and scale == "log" and not (start > 0 and stop > 0):
+        fail(f"{where} ({key})", f"a log range needs start and stop > 0 (got {start!r}, {stop!r})")
+        ok = False
+    if not ok:
+        return None
+    grid = np.geomspace(start, stop, num) if scale == "log" else np.linspace(start, stop, num)
+    if num >= 2:
+        grid[0], grid[-1] = start, stop
+    return [float(v) for v in grid]
+
+
 def _vary_values(item: Any, where: str, base_data: dict, fail: Callable[[str, str], None]) -> tuple[str, list] | None:
-    """Validate one ``[[vary]]`` table; return (key, list of values) or None after ``fail``."""
+    """Validate one ``[[vary]]`` table; return (key, list of values) or None after ``fail``.
+
+    ``values`` is a list used as given; ``range`` a range table of values; ``factors`` a
+    list or a range table of multipliers of the (numeric) base value.  Computed values of
+    an integer base value stay integers when integral.
+    """
     if not isinstance(item, dict):
         fail(where, "must be a table with key and one of factors, values, range")
         return None
-    bad = False
     for name in item:
         if name not in _VARY_KEYS:
             fail(f"{where}.{name}", "unknown key" + _suggest(name, _VARY_KEYS))
-            bad = True
     key = item.get("key")
     if not isinstance(key, str):
         fail(f"{where}.key", "required key is missing (a dotted key path such as run.speed_kmh)"
@@ -220,56 +259,33 @@ def _vary_values(item: Any, where: str, base_data: dict, fail: Callable[[str, st
         return None
     given = [name for name in ("factors", "values", "range") if name in item]
     if len(given) != 1:
-        fail(f"{where} ({key})", "give exactly one of factors, values, range" + (f" (got {', '.join(given)})" if given
-                                                                                else ""))
+        fail(f"{where} ({key})", "give exactly one of factors, values, range"
+             + (f" (got {', '.join(given)})" if given else ""))
         return None
     kind = given[0]
     spec = item[kind]
-    if kind in ("factors", "values"):
+    at = f"{where}.{kind} ({key})"
+    if kind == "values":
         if not isinstance(spec, list) or not spec:
-            fail(f"{where}.{kind} ({key})", "must be a non-empty list")
+            fail(at, "must be a non-empty list")
             return None
-        if kind == "values":
-            return key, list(spec)
-        if not _is_number(base_value):
-            fail(f"{where}.factors ({key})", f"the base value {base_value!r} is not a number: give values instead")
-            return None
-        if not all(_is_number(f) and math.isfinite(f) for f in spec):
-            fail(f"{where}.factors ({key})", "must be a list of numbers")
-            return None
-        return key, [_like_base(base_value, base_value * f) for f in spec]
-    # range
-    if not isinstance(spec, dict):
-        fail(f"{where}.range ({key})", "must be a table { start, stop, num, scale }")
-        return None
-    for name in spec:
-        if name not in _RANGE_KEYS:
-            fail(f"{where}.range.{name} ({key})", "unknown key" + _suggest(name, _RANGE_KEYS))
-            bad = True
-    start, stop, num, scale = spec.get("start"), spec.get("stop"), spec.get("num"), spec.get("scale", "linear")
-    for name, v in (("start", start), ("stop", stop)):
-        if not (_is_number(v) and math.isfinite(v)):
-            fail(f"{where}.range.{name} ({key})", "required key is missing" if v is None else f"must be a number (got {v!r})")
-            bad = True
-    if not (isinstance(num, int) and not isinstance(num, bool) and num >= 1):
-        fail(f"{where}.range.num ({key})", "required key is missing" if num is None
-             else f"must be an integer >= 1 (got {num!r})")
-        bad = True
-    if scale not in ("linear", "log"):
-        fail(f"{where}.range.scale ({key})", f'must be "linear" or "log" (got {scale!r})')
-        bad = True
-    if bad:
-        return None
-    if scale == "log" and not (start > 0 and stop > 0):
-        fail(f"{where}.range ({key})", f"a log range needs start and stop > 0 (got {start!r}, {stop!r})")
-        return None
+        return key, list(spec)
     if not _is_number(base_value):
-        fail(f"{where}.range ({key})", f"the base value {base_value!r} is not a number: give values instead")
+        fail(at, f"the base value {base_value!r} is not a number: give values instead")
         return None
-    grid = np.geomspace(start, stop, num) if scale == "log" else np.linspace(start, stop, num)
-    if num >= 2:  # exact end points
-        grid[0], grid[-1] = start, stop
-    return key, [_like_base(base_value, v) for v in grid]
+    if isinstance(spec, dict):
+        numbers = _range_numbers(spec, f"{where}.{kind}", key, fail)
+    elif kind == "factors" and isinstance(spec, list) and spec and all(_is_number(f) and math.isfinite(f)
+                                                                      for f in spec):
+        numbers = spec
+    else:
+        fail(at, "must be a non-empty list of numbers or a range table { start, stop, num, scale }"
+             if kind == "factors" else "must be a table { start, stop, num, scale }")
+        return None
+    if numbers is None:
+        return None
+    scale = base_value if kind == "factors" else 1
+    return key, [_like_base(base_value, scale * x) for x in numbers]
 
 
 def sweep_from_dict(data: dict, source: str = "<dict>", base_dir: str | Path | None = None) -> Sweep:
