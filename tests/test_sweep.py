@@ -306,3 +306,25 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path, sig, uninterrupte
     assert len(rows) == 6 and len({r["case"] for r in rows}) == 6 and all(r["status"] == "ok" for r in rows)
     assert len(list((out / "cases").glob("*.json"))) == 6 and len(list((out / "cases").glob("*.nc"))) == 6
     assert (out / "summary.csv").read_bytes() == uninterrupted_csv
+
+
+def test_dead_worker_loses_cases_and_rerun_completes(tmp_path, monkeypatch):
+    import multiprocessing
+
+    import railvti.results
+
+    sw = load_sweep(write_sweep(tmp_path, [{"key": "vehicles[0].flexible_modes", "values": [2, 3, 4]}]))
+    real = railvti.results.simulate
+
+    def die(scenario):
+        if scenario.vehicles[0].flexible_modes == 3:
+            os._exit(3)  # the worker process dies (as if killed or out of memory)
+        return real(scenario)
+
+    monkeypatch.setattr(railvti.results, "simulate", die)  # the forked worker inherits it
+    with cf.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
+        out = run_sweep(sw, tmp_path / "out", executor=pool)
+    assert out.lost >= 1 and out.failed == 0 and out.rows[1]["status"] == "missing"
+    monkeypatch.setattr(railvti.results, "simulate", real)
+    again = run_sweep(sw, tmp_path / "out", workers=1)
+    assert again.ran == 3 - out.ran and [r["status"] for r in again.rows] == ["ok"] * 3

@@ -807,7 +807,10 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = 
                 case = next(queue, None)
                 if case is None:
                     break
-                pending[executor.submit(run_case, case.scenario)] = case
+                try:
+                    pending[executor.submit(run_case, case.scenario)] = case
+                except cf.BrokenExecutor:  # a worker died: what is not submitted is lost too
+                    lost += 1 + sum(1 for _ in queue)
             if not pending:
                 break
             finished, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
