@@ -719,12 +719,17 @@ def load_scenario(path: str | Path) -> Scenario:
         If the file cannot be read, is not TOML, or is not a valid scenario.
     """
     path = Path(path)
+    return scenario_from_dict(read_toml(path), source=str(path), base_dir=path.parent)
+
+
+def read_toml(path: str | Path, error: type[ScenarioError] = ScenarioError) -> dict:
+    """Read a TOML file, raising ``error`` (a :class:`ScenarioError` type) naming the file."""
+    path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
-        raise ScenarioError(str(path), [("", f"cannot read the file: {exc.strerror or exc}")]) from None
+        raise error(str(path), [("", f"cannot read the file: {exc.strerror or exc}")]) from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(str(path), [("", f"not valid TOML: {exc}")]) from None
-    return scenario_from_dict(data, source=str(path), base_dir=path.parent)
+        raise error(str(path), [("", f"not valid TOML: {exc}")]) from None

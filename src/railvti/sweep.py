@@ -43,7 +43,6 @@ import signal
 import sys
 import tempfile
 import time
-import tomllib
 import traceback
 import warnings
 from pathlib import Path
@@ -52,7 +51,16 @@ from typing import Any, Callable, Iterable
 import numpy as np
 
 from .results import COMFORT_KEYS, SUMMARY_KEYS, write_result
-from .scenario import Scenario, ScenarioError, ScenarioWarning, get_key, load_scenario, scenario_from_dict, set_key
+from .scenario import (
+    Scenario,
+    ScenarioError,
+    ScenarioWarning,
+    get_key,
+    load_scenario,
+    read_toml,
+    scenario_from_dict,
+    set_key,
+)
 
 __all__ = [
     "SweepError",
@@ -412,15 +420,7 @@ def load_sweep(path: str | Path) -> Sweep:
         names the file and the key).
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise SweepError(str(path), [("", f"cannot read the file: {exc.strerror or exc}")]) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(str(path), [("", f"not valid TOML: {exc}")]) from None
-    return sweep_from_dict(data, source=str(path), base_dir=path.parent)
+    return sweep_from_dict(read_toml(path, SweepError), source=str(path), base_dir=path.parent)
 
 
 # --------------------------------------------------------------------------- one case
