@@ -15,7 +15,7 @@ from scipy.signal import welch
 from railvti.cli import main
 from railvti.irregularity import SPECTRA, ProfileError, build_profile, spectrum
 from railvti.scenario import SPECTRA as SCENARIO_SPECTRA
-from railvti.scenario import CosineDip, Harmonic, ProfileIrregularity, PsdIrregularity, load_scenario
+from railvti.scenario import CosineDip, Harmonic, ProfileIrregularity, PsdIrregularity
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "src" / "railvti" / "presets" / "example.toml"
 

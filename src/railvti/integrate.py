@@ -200,6 +200,8 @@ def _loop(
     fail_step = -1
     bt = np.zeros(nt)
     bv = np.zeros(nv)
+    pv = np.zeros(nv)
+    qv = np.zeros(nv)
     p_ = np.zeros(nt)
     q_ = np.zeros(nt)
     W = np.zeros((nw, nw))
@@ -236,12 +238,13 @@ def _loop(
                     g[s, i] = (Ns[s, 0] * cols[s, 0, i] + Ns[s, 1] * cols[s, 1, i]
                                + Ns[s, 2] * cols[s, 2, i] + Ns[s, 3] * cols[s, 3, i])
         # --- vehicle predictor y* = A_v^-1 (M p + C q + f0)
+        for j in range(nv):
+            pv[j] = a0 * Dv[j] + a2 * Vv[j] + a3 * Av[j]
+            qv[j] = a1 * Dv[j] + a4 * Vv[j] + a5 * Av[j]
         for i in range(nv):
             acc = v_f0[i]
             for j in range(nv):
-                pj = a0 * Dv[j] + a2 * Vv[j] + a3 * Av[j]
-                qj = a1 * Dv[j] + a4 * Vv[j] + a5 * Av[j]
-                acc += v_M[i, j] * pj + v_C[i, j] * qj
+                acc += v_M[i, j] * pv[j] + v_C[i, j] * qv[j]
             bv[i] = acc
         for i in range(nv):
             acc = 0.0
@@ -516,7 +519,7 @@ def run(scenario: Scenario, irregularity_under_wheels: np.ndarray | None = None,
     contact_mode = 1 if scenario.contact.model == "hertz" else 0
     if moving_forces is not None:
         contact_mode = 2
-    # static rail under each wheel at each step, u0(x_s(t)): enters r~ = r + N.u0 - Z_w0 + delta0
+    # the static rail under each wheel at each step, N(x_s(t)).u0, enters rtilde below
     x_steps = r.start + v * dt * np.arange(n_steps + 1)
     rtilde = rr.copy()
     if system.n_dof:
@@ -536,9 +539,8 @@ def run(scenario: Scenario, irregularity_under_wheels: np.ndarray | None = None,
         el_dofs = np.zeros((1, 4), dtype=np.int64)
         t_chol = t_M = t_C = np.zeros((1, 0))
         f0 = np.zeros(0)
+    # delta = Z_w - N.u - r = delta0 + D_w - N.D_u - rtilde with rtilde = r + N.u0 - Z_w0 + delta0
     rtilde -= yv0[train.wheel_dof] - delta0
-    # with D = U - U0 the contact compression is delta0 + D_w - N.D_u - (r~ - delta0): pass r~ relative
-    # to the static compression so that delta = D_w - N.D_u - rtilde + delta0
     A_v = train.K + a0 * train.M + a1 * train.C
     v_Ainv = np.linalg.inv(A_v)
     v_f0 = np.zeros(train.n_dof)
