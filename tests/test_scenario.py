@@ -2,6 +2,7 @@
 
 import copy
 
+import numpy as np
 import pytest
 import tomli_w
 from click.testing import CliRunner
@@ -194,3 +195,79 @@ def test_measured_profile_must_cover_the_wheels(example_dict, tmp_path):
     (tmp_path / "long.csv").write_text("x,r\n0,0\n80,0.001\n160,0\n")
     data["irregularity"] = [{"kind": "profile", "file": "long.csv"}]
     assert scenario_from_dict(data, base_dir=tmp_path).irregularity[0].kind == "profile"
+
+
+# --------------------------------------------------------------------------- equipment by frequency (extension)
+
+
+def _by_frequency(data, f, zeta):
+    item = data["vehicles"][0]["equipment"][0]
+    del item["stiffness"], item["damping"]
+    item.update(frequency=f, damping_ratio=zeta)
+    return data
+
+
+def test_equipment_frequency_gives_the_same_matrices_as_stiffness(example_dict):
+    from railvti.vehicle import build_vehicle
+
+    m, f, zeta = 2000.0, 5.5, 0.15
+    k = m * (2 * 3.141592653589793 * f) ** 2  # the definitions, written out independently
+    c = 2 * zeta * (k * m) ** 0.5
+    data = copy.deepcopy(example_dict)
+    data["vehicles"][0]["equipment"][0].update(mass=m, stiffness=k, damping=c)
+    by_k = scenario_from_dict(data)
+    by_f = scenario_from_dict(_by_frequency(copy.deepcopy(data), f, zeta))
+    e = by_f.vehicles[0].equipment[0]
+    assert not e.rigid and e.stiffness is None and e.damping is None
+    assert e.mount_stiffness == pytest.approx(k, rel=1e-15) and e.mount_damping == pytest.approx(c, rel=1e-15)
+    a, b = build_vehicle(by_k.vehicles[0]), build_vehicle(by_f.vehicles[0])
+    assert a.dof_names == b.dof_names
+    for name in ("M", "C", "K", "gravity"):
+        # the same k and c up to the last bit of the two ways of writing the formulas
+        np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=1e-14, atol=0, err_msg=name)
+    # the file keeps what was given: round trip, and no stiffness/damping appears
+    item = by_f.to_dict()["vehicles"][0]["equipment"][0]
+    assert item == {"mass": m, "position": 12.25, "frequency": f, "damping_ratio": zeta}
+    assert scenario_from_dict(__import__("tomllib").loads(by_f.to_toml())) == by_f
+    # frequency without damping_ratio: an undamped mount; the free item's frequency is f
+    undamped = by_f.with_key("vehicles[0].equipment", [{"mass": m, "position": 12.25, "frequency": f}])
+    assert undamped.vehicles[0].equipment[0].mount_damping == 0.0
+    e = undamped.vehicles[0].equipment[0]
+    assert (e.mount_stiffness / e.mass) ** 0.5 / (2 * np.pi) == pytest.approx(f, rel=1e-14)
+
+
+MOUNT_CASES = [
+    # (equipment item's keys besides mass and position, key path in the message, words)
+    ({"stiffness": 1e6, "frequency": 3.0}, "frequency", "stiffness and frequency are both given"),
+    ({"stiffness": 1e6, "damping_ratio": 0.1}, "damping_ratio", "damping_ratio with stiffness"),
+    ({"frequency": 3.0, "damping": 2e4}, "damping", "damping with frequency"),
+    ({"damping_ratio": 0.1}, "damping_ratio", "damping_ratio without frequency"),
+    ({"damping": 2e4}, "damping", "damping without stiffness"),
+    ({"frequency": 0.0}, "frequency", "must be > 0"),
+    ({"frequency": 3.0, "damping_ratio": -0.1}, "damping_ratio", "must be >= 0"),
+    ({"frequncy": 3.0}, "frequncy", "did you mean 'frequency'"),
+]
+
+
+@pytest.mark.parametrize("mount,key,words", MOUNT_CASES, ids=[c[2] for c in MOUNT_CASES])
+def test_equipment_mount_errors_name_the_key(example_dict, mount, key, words):
+    data = copy.deepcopy(example_dict)
+    data["vehicles"][0]["equipment"] = [{"mass": 2000.0, "position": 12.25, **mount}]
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict(data, source="case.toml")
+    assert f"case.toml: vehicles[0].equipment[0].{key}: " in str(info.value)
+    assert words in str(info.value)
+
+
+def test_sweep_varies_equipment_frequency_and_damping_ratio(example_dict):
+    from railvti.sweep import sweep_from_dict
+
+    base = _by_frequency(copy.deepcopy(example_dict), 5.0, 0.1)
+    sweep = sweep_from_dict({"base": base, "vary": [
+        {"key": "vehicles[0].equipment[0].frequency", "values": [4.0, 6.0]},
+        {"key": "vehicles[0].equipment[0].damping_ratio", "range": {"start": 0.1, "stop": 0.3, "num": 3}},
+    ]})
+    got = [(c.scenario.vehicles[0].equipment[0].frequency, c.scenario.vehicles[0].equipment[0].damping_ratio)
+           for c in sweep.cases]
+    assert got == [(f, z) for f in (4.0, 6.0) for z in (0.1, 0.2, 0.3)]
+    assert len({c.hash for c in sweep.cases}) == 6

@@ -117,17 +117,46 @@ class Equipment(_Params):
         N/m of the elastic mount; omit (with ``damping``) for a rigid mount.
     damping : float, optional
         N s/m of the elastic mount (default 0).
+    frequency : float, optional
+        Hz: instead of ``stiffness``, the item's natural frequency on its mount against a
+        fixed car body, ``f = sqrt(k / m) / (2 pi)``.
+    damping_ratio : float, optional
+        Instead of ``damping`` (with ``frequency``): ``zeta = c / (2 sqrt(k m))`` (default 0).
+
+    A mount is given by ``stiffness`` [+ ``damping``], or by ``frequency`` [+
+    ``damping_ratio``], or by neither (rigid).  The fields keep what was given;
+    :attr:`mount_stiffness` and :attr:`mount_damping` are the k and c the model uses.
     """
 
     mass: Positive
     position: NonNegative
     stiffness: Positive | None = None
     damping: NonNegative | None = None
+    frequency: Positive | None = None
+    damping_ratio: NonNegative | None = None
 
     @property
     def rigid(self) -> bool:
-        """True for a rigid mount (no stiffness given)."""
-        return self.stiffness is None
+        """True for a rigid mount (neither stiffness nor frequency given)."""
+        return self.stiffness is None and self.frequency is None
+
+    @property
+    def mount_stiffness(self) -> float | None:
+        """k of the elastic mount, N/m: ``stiffness``, or ``m (2 pi f)^2``; None when rigid."""
+        if self.stiffness is not None:
+            return self.stiffness
+        if self.frequency is not None:
+            return self.mass * (2.0 * math.pi * self.frequency) ** 2
+        return None
+
+    @property
+    def mount_damping(self) -> float:
+        """c of the elastic mount, N s/m: ``damping``, or ``2 zeta sqrt(k m)``; 0 if neither."""
+        if self.damping is not None:
+            return self.damping
+        if self.damping_ratio is not None and self.frequency is not None:
+            return 2.0 * self.damping_ratio * math.sqrt(self.mount_stiffness * self.mass)
+        return 0.0
 
 
 class Vehicle(_Params):
@@ -561,9 +590,23 @@ def _semantic_problems(s: Scenario) -> list[tuple[str, str]]:
         for k, e in enumerate(v.equipment):
             if e.position > L:
                 add(f"{p}.equipment[{k}].position", f"{e.position:g} m lies outside the car body (0 .. {L:g} m)")
-            if e.stiffness is None and e.damping is not None:
-                add(f"{p}.equipment[{k}].damping", "damping without stiffness: give stiffness for an elastic "
-                    "mount, or neither for a rigid mount")
+            q = f"{p}.equipment[{k}]"
+            if e.stiffness is not None and e.frequency is not None:
+                add(f"{q}.frequency", "stiffness and frequency are both given: give one of them (stiffness "
+                    "with damping, or frequency with damping_ratio)")
+            elif e.frequency is not None and e.damping is not None:
+                add(f"{q}.damping", "damping with frequency: give damping_ratio with frequency (or stiffness "
+                    "with damping)")
+            elif e.stiffness is not None and e.damping_ratio is not None:
+                add(f"{q}.damping_ratio", "damping_ratio with stiffness: give damping (N s/m) with stiffness "
+                    "(or frequency with damping_ratio)")
+            elif e.stiffness is None and e.frequency is None:
+                if e.damping is not None:
+                    add(f"{q}.damping", "damping without stiffness: give stiffness for an elastic "
+                        "mount, or neither for a rigid mount")
+                if e.damping_ratio is not None:
+                    add(f"{q}.damping_ratio", "damping_ratio without frequency: give frequency for an elastic "
+                        "mount, or neither for a rigid mount")
         if i == 0 and v.offset != 0:
             add(f"{p}.offset", f"the first vehicle's offset must be 0 (got {v.offset:g})")
         if prev_tail is not None and v.offset < prev_tail:

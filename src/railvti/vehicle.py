@@ -113,8 +113,8 @@ def _body_matrices(v: Vehicle, cb: CarBody):
             M[k, k] = 0.5 * e.mass
             d = -phi
             d[k] += 1.0
-            K += 0.5 * e.stiffness * np.outer(d, d)
-            C += 0.5 * (e.damping or 0.0) * np.outer(d, d)
+            K += 0.5 * e.mount_stiffness * np.outer(d, d)
+            C += 0.5 * e.mount_damping * np.outer(d, d)
             k += 1
     return M, C, K
 
