@@ -132,6 +132,7 @@ def test_zip_range_and_integer_factors():
     ({"vary": [{"key": "run.end", "values": [40.0, 500.0]}]}, "case 1 (run.end = 500.0)", "outside the track"),
     ({"vary": [{"key": "vehicles[0].flexible_modes", "factors": [0.25]}]}, "case 0 (vehicles[0].flexible_modes = 0.5)",
      "must be an integer"),
+    ({"name": 3, "vary": [{"key": "run.speed_kmh", "values": [40]}]}, "name", "must be a string"),
 ])
 def test_validation_errors_name_file_and_key(tmp_path, data, key, words):
     folder = tmp_path / "s"
@@ -151,6 +152,23 @@ def test_cli_bad_sweep_exits_2_without_traceback(tmp_path):
                          capture_output=True, text=True, timeout=60)
     assert res.returncode == 2
     assert res.stderr.strip() == f"error: {path}: vary[0].key: 'vehicles[0].nonsense' is not a key of the base scenario"
+
+
+def test_builtin_sweeps_load_and_the_cli_finds_them(tmp_path):
+    from railvti.presets import sweep_preset_names, sweep_preset_path
+
+    for name in sweep_preset_names():
+        sw = load_sweep(sweep_preset_path(name))
+        assert sw.name and sw.cases, name
+    listing = subprocess.run([sys.executable, "-m", "railvti.cli", "presets"], capture_output=True, text=True,
+                             timeout=60)
+    assert listing.returncode == 0 and all(name in listing.stdout for name in sweep_preset_names())
+    bad = subprocess.run([sys.executable, "-m", "railvti.cli", "sweep", "--preset", "nope", "-o", str(tmp_path)],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and bad.stderr.startswith("error: no sweep preset 'nope'; known: ")
+    both = subprocess.run([sys.executable, "-m", "railvti.cli", "sweep", "x.toml", "--preset", "nope", "-o",
+                           str(tmp_path)], capture_output=True, text=True, timeout=60)
+    assert both.returncode == 2 and "one of the two" in both.stderr
 
 
 # --------------------------------------------------------------------------- running

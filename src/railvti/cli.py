@@ -15,17 +15,18 @@ from .scenario import Scenario, ScenarioError, ScenarioWarning, load_scenario
 EXIT_INVALID = 2
 
 
-def _scenario_path(file: str | None, preset: str | None) -> str:
-    """The scenario file to use: FILE, or the built-in preset's file (exit 2 on misuse)."""
-    from .presets import preset_path
+def _scenario_path(file: str | None, preset: str | None, sweep: bool = False) -> str:
+    """The scenario (or sweep) file to use: FILE, or the built-in preset's file (exit 2 on misuse)."""
+    from .presets import preset_path, sweep_preset_path
 
     if (file is None) == (preset is None):
-        click.echo("error: give a scenario FILE or --preset NAME (one of the two)", err=True)
+        what = "sweep" if sweep else "scenario"
+        click.echo(f"error: give a {what} FILE or --preset NAME (one of the two)", err=True)
         sys.exit(EXIT_INVALID)
     if preset is None:
         return file
     try:
-        return str(preset_path(preset))
+        return str((sweep_preset_path if sweep else preset_path)(preset))
     except KeyError as exc:
         click.echo(f"error: {exc.args[0]}", err=True)
         sys.exit(EXIT_INVALID)
@@ -117,14 +118,19 @@ def _summary_lines(s: Scenario) -> list[str]:
 
 @main.command()
 def presets() -> None:
-    """List the built-in scenarios (use them with --preset NAME)."""
+    """List the built-in scenarios and sweeps (use them with --preset NAME)."""
     import tomllib
 
-    from .presets import preset_names, preset_path
+    from .presets import preset_names, preset_path, sweep_preset_names, sweep_preset_path
 
+    click.echo("scenarios (railvti run|check|modes --preset NAME):")
     for name in preset_names():
         title = tomllib.loads(preset_path(name).read_text()).get("name", "")
-        click.echo(f"{name:24s} {title}")
+        click.echo(f"  {name:26s} {title}")
+    click.echo("sweeps (railvti sweep --preset NAME -o DIR):")
+    for name in sweep_preset_names():
+        title = tomllib.loads(sweep_preset_path(name).read_text()).get("name", "")
+        click.echo(f"  {name:26s} {title}")
 
 
 @main.command()
@@ -516,7 +522,8 @@ EXIT_INTERRUPTED = 130
 
 
 @main.command()
-@click.argument("file", type=click.Path(dir_okay=False))
+@click.argument("file", required=False, type=click.Path(dir_okay=False))
+@click.option("--preset", default=None, metavar="NAME", help="Run a built-in sweep (see `railvti presets`).")
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
               help="Output folder: cases/<hash>.nc and .json, summary.csv, summary.nc.")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
@@ -524,8 +531,9 @@ EXIT_INTERRUPTED = 130
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="Run on a dask.distributed scheduler (e.g. tcp://host:8786) instead of a local pool.")
 @click.option("--retry-failed", is_flag=True, help="Run again the cases recorded as failed.")
-def sweep(file: str, out_dir: str, workers: int | None, scheduler: str | None, retry_failed: bool) -> None:
-    """Run every case of sweep FILE into DIR (resumable: finished cases are kept)."""
+def sweep(file: str | None, preset: str | None, out_dir: str, workers: int | None, scheduler: str | None,
+          retry_failed: bool) -> None:
+    """Run every case of sweep FILE (or --preset NAME) into DIR (resumable: finished cases are kept)."""
     import time
 
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -535,7 +543,7 @@ def sweep(file: str, out_dir: str, workers: int | None, scheduler: str | None, r
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ScenarioWarning)
-            sw = load_sweep(file)
+            sw = load_sweep(_scenario_path(file, preset, sweep=True))
     except ScenarioError as exc:  # a SweepError is one
         _track_fail(str(exc).replace("\n", "\nerror: "))
     for message in sw.warnings:
@@ -555,6 +563,7 @@ def sweep(file: str, out_dir: str, workers: int | None, scheduler: str | None, r
             click.echo(f"error: cannot connect to the dask scheduler {scheduler}: {exc}", err=True)
             sys.exit(EXIT_INVALID)
 
+    again = file if preset is None else f"--preset {preset}"
     t0 = time.perf_counter()
     columns = [TextColumn("[progress.description]{task.description}"), BarColumn(), MofNCompleteColumn(),
                TextColumn("{task.fields[failed]} failed"), TimeElapsedColumn()]
@@ -569,10 +578,10 @@ def sweep(file: str, out_dir: str, workers: int | None, scheduler: str | None, r
                                retry_failed=retry_failed)
     except SweepInterrupted as exc:
         click.echo(f"interrupted: {exc.finished} of {exc.total} cases finished and kept in {out_dir}; "
-                   f"resume with: railvti sweep {file} -o {out_dir}", err=True)
+                   f"resume with: railvti sweep {again} -o {out_dir}", err=True)
         sys.exit(EXIT_INTERRUPTED)
     except KeyboardInterrupt:
-        click.echo(f"interrupted; resume with: railvti sweep {file} -o {out_dir}", err=True)
+        click.echo(f"interrupted; resume with: railvti sweep {again} -o {out_dir}", err=True)
         sys.exit(EXIT_INTERRUPTED)
     except OSError as exc:
         click.echo(f"error: {exc.filename or out_dir}: {exc.strerror or exc}", err=True)

@@ -17,7 +17,8 @@ import xarray as xr
 from .integrate import RawRun, run
 from .scenario import Scenario
 
-__all__ = ["simulate", "to_dataset", "write_result", "read_result", "comfort_table", "SUMMARY_KEYS", "COMFORT_KEYS"]
+__all__ = ["simulate", "to_dataset", "write_result", "read_result", "after_settle", "comfort_table", "SUMMARY_KEYS",
+           "COMFORT_KEYS"]
 
 SUMMARY_KEYS = (
     "max_abs_carbody_centre_acceleration",
@@ -114,6 +115,13 @@ _COMFORT_NAMES = {
 }
 
 
+def after_settle(ds: xr.Dataset) -> xr.Dataset:
+    """The steps of ``ds`` once the leading wheelset has run ``settle`` metres (attribute)."""
+    x = ds.leading_wheelset_position.values
+    keep = (x - x[0]) >= float(ds.attrs.get("settle", 0.0)) - 1e-9
+    return ds.isel(time=np.flatnonzero(keep))
+
+
 def comfort_table(ds: xr.Dataset) -> list[dict]:
     """Comfort indices of every vehicle and car body point of a result, after ``settle``.
 
@@ -127,14 +135,13 @@ def comfort_table(ds: xr.Dataset) -> list[dict]:
     if t.size < 3:
         return []
     dt = float(t[1] - t[0])
-    x = ds.leading_wheelset_position.values
-    keep = (x - x[0]) >= float(ds.attrs.get("settle", 0.0)) - 1e-9
-    if keep.sum() * dt < MIN_COMFORT_RECORD:
+    acc = after_settle(ds).carbody_acceleration
+    if acc.sizes["time"] * dt < MIN_COMFORT_RECORD:
         return []
     rows = []
     for vehicle in ds.vehicle.values:
         for point in ds.carbody_point.values:
-            a = ds.carbody_acceleration.sel(vehicle=vehicle, carbody_point=point).values[keep]
+            a = acc.sel(vehicle=vehicle, carbody_point=point).values
             rows.append({"vehicle": int(vehicle), "carbody_point": float(point), **comfort_indices(a, dt)})
     return rows
 

@@ -80,7 +80,7 @@ __all__ = [
 
 
 RECORD_FORMAT = 1
-_TOP_KEYS = ("base", "combine", "vary")
+_TOP_KEYS = ("name", "base", "combine", "vary")
 _VARY_KEYS = ("key", "factors", "values", "range")
 _RANGE_KEYS = ("start", "stop", "num", "scale")
 _MAX_CASE_ERRORS = 5
@@ -175,6 +175,8 @@ class Sweep:
     warnings : tuple of str
         Distinct scenario warnings of the base and the cases (also issued once each, as
         :class:`~railvti.scenario.ScenarioWarning`, by :func:`load_sweep`).
+    name : str
+        The sweep file's optional title (``name = "..."``).
     """
 
     source: str
@@ -183,6 +185,7 @@ class Sweep:
     keys: tuple[str, ...]
     cases: tuple[Case, ...]
     warnings: tuple[str, ...] = ()
+    name: str = ""
 
     def __len__(self) -> int:
         return len(self.cases)
@@ -340,6 +343,9 @@ def _build_sweep(data: dict, source: str, base_dir: str | Path | None) -> Sweep:
     for name in data:
         if name not in _TOP_KEYS:
             fail(name, "unknown key" + _suggest(name, _TOP_KEYS))
+    name = data.get("name", "")
+    if not isinstance(name, str):
+        fail("name", f"must be a string (got {name!r})")
     combine = data.get("combine", "grid")
     if combine not in ("grid", "zip"):
         fail("combine", f'must be "grid" or "zip" (got {combine!r})')
@@ -407,7 +413,7 @@ def _build_sweep(data: dict, source: str, base_dir: str | Path | None) -> Sweep:
         if n_bad > _MAX_CASE_ERRORS:
             bad_cases.append(("", f"... {n_bad} invalid cases in all (the first {_MAX_CASE_ERRORS} shown)"))
         raise SweepError(source, bad_cases)
-    return Sweep(source, base, combine, keys, tuple(cases))
+    return Sweep(source, base, combine, keys, tuple(cases), name=name if isinstance(name, str) else "")
 
 
 def load_sweep(path: str | Path) -> Sweep:
