@@ -107,9 +107,12 @@ def main(argv: list[str] | None = None) -> None:
     v = base.run.speed_ms
     f1_base = float(build_vehicle(base.vehicles[0]).carbody.frequencies_hz[0])
     lam_min = min(item.wavelength_min for item in base.irregularity if item.kind == "psd")
-    marks = {
-        f"f$_1$ = v/$\\lambda_{{min}}$ = {v / lam_min:.1f} Hz": (v / lam_min / f1_base) ** 2,
-        f"f$_1$ = v/l$_s$ = {v / base.track.sleeper_spacing:.1f} Hz": (v / base.track.sleeper_spacing / f1_base) ** 2,
+    marks = {  # plain text: (axis label, stiffness factor)
+        f"f1 = v/lambda_min = {v / lam_min:.1f} Hz": (f"f$_1$ = v/$\\lambda_{{min}}$ = {v / lam_min:.1f} Hz",
+                                                    (v / lam_min / f1_base) ** 2),
+        f"f1 = v/l_s = {v / base.track.sleeper_spacing:.1f} Hz": (
+            f"f$_1$ = v/l$_s$ = {v / base.track.sleeper_spacing:.1f} Hz",
+            (v / base.track.sleeper_spacing / f1_base) ** 2),
     }
 
     fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(12, 4.8), constrained_layout=True)
@@ -135,7 +138,7 @@ def main(argv: list[str] | None = None) -> None:
     ax_b.semilogx(fac, ratio[0], "-", lw=0.8, color="C0", alpha=0.7, label=f"peak, seed {seeds[0]}")
     ax_b.semilogx(fac, rms_ratio.mean(0), "s-", ms=3, color="C2", label="r.m.s., mean over seeds")
     ax_b.axhline(0.0, color="0.5", lw=2, label="rigid car body")
-    for (text, at), ls in zip(marks.items(), (":", "--")):
+    for (text, at), ls in zip(marks.values(), (":", "--")):
         ax_b.axvline(at, color="C3", ls=ls, lw=1, label=f"{text} ({at:.2f} EvIv)")
     ax_b.set(xlabel="bending stiffness / EvIv", ylabel="centre acceleration above the rigid car body's (%)",
              title="(b) fine sweep 0.25-20 x EvIv, relative to the rigid car body")
@@ -164,9 +167,8 @@ def main(argv: list[str] | None = None) -> None:
         print(f"{r['factor']:9g} {r['f1_hz']:8.2f} {r['peak_centre_acceleration_m_s2']:8.4f} "
               f"{r['rms_centre_acceleration_m_s2']:8.4f} {r['sperling_wz_centre']:6.3f} "
               f"{r['peak_over_rigid_percent']:+8.2f}%")
-    for text, at in marks.items():
-        print(f"{text.replace('$', '').replace('_{min}', '_min').replace('_1', '1').replace('_s', 's')} "
-              f"at {at:.2f} x EvIv")
+    for text, (_, at) in marks.items():
+        print(f"{text} at {at:.2f} x EvIv")
     print(f"figure and table: {out / 'bending_stiffness.png'}, {out / 'bending_stiffness.csv'}")
 
 
