@@ -9,6 +9,7 @@ import pytest
 import railvti
 from railvti.integrate import build_train, run
 from railvti.track import static_deflection
+from railvti.vehicle import rigid_track_response
 
 # --------------------------------------------------------------------------- moving load
 
@@ -104,17 +105,11 @@ def harmonic_input(sc, wavelength, amplitude, ramp_time=4.0):
 
 
 def frequency_response(sc, wavelength, amplitude, kh):
-    """Complex amplitudes of the vehicle DOFs: (K + K_c - w^2 M + i w C) X = K_c r (phase delays)."""
+    """Complex amplitudes of the vehicle DOFs: (K + K_c - w^2 M + i w C) X = K_c r (phase delays),
+    for r_s = Im(a e^{i(w t - 2 pi lag / wavelength)}) (start is a whole number of wavelengths)."""
     train = build_train(sc)
-    w = 2 * np.pi * sc.run.speed_ms / wavelength
-    Kc = np.zeros_like(train.K)
-    F = np.zeros(train.n_dof, complex)
-    for s, (dof, lag) in enumerate(zip(train.wheel_dof, sc.wheelset_lags)):
-        Kc[dof, dof] = kh[s]
-        # r_s = Im(a e^{i(w t - 2 pi lag / wavelength)}): write the forcing with that phase
-        F[dof] = kh[s] * amplitude * np.exp(-2j * np.pi * lag / wavelength)
-    Z = train.K + Kc - w**2 * train.M + 1j * w * train.C
-    return np.linalg.solve(Z, F), train, w
+    w, X = rigid_track_response(train.vehicles[0], kh, sc.wheelset_lags, 2 * np.pi / wavelength, sc.run.speed_ms)
+    return amplitude * X, train, float(w)
 
 
 def fitted_amplitude(t, y, w, t_from):

@@ -14,6 +14,9 @@ wheelsets             ``Z_w1 .. Z_w4`` (1 = leading)
 Every scenario value is a whole-vehicle value and is halved here (``docs/model.md``
 s.2), so natural frequencies are those of the whole vehicle and the reported forces are
 per wheel.  Downward is positive; a pitch angle is positive with the front end down.
+
+:func:`rigid_track_response` is the vehicle's steady-state response on a rigid track to a
+harmonic irregularity, solved in the frequency domain (the oracle of the time-domain tests).
 """
 
 from __future__ import annotations
@@ -26,7 +29,8 @@ import scipy.linalg
 from .carbody import CarBody
 from .scenario import Vehicle
 
-__all__ = ["VehicleModel", "build_vehicle", "Mode", "natural_modes", "vehicle_modes", "static_wheel_loads"]
+__all__ = ["VehicleModel", "build_vehicle", "Mode", "natural_modes", "vehicle_modes", "static_wheel_loads",
+           "rigid_track_response"]
 
 
 @dataclass(frozen=True)
@@ -299,3 +303,64 @@ def vehicle_modes(v: Vehicle) -> dict:
         "carbody_with_equipment_free_free_hz": [m.frequency_hz for m in body],
         "modes": modes,
     }
+
+
+def rigid_track_response(model: VehicleModel, contact_stiffness, lags, wavenumber, speed: float,
+                         time_step: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Steady-state response of a vehicle on a rigid track to harmonic irregularities.
+
+    The rail is fixed and each wheelset ``s`` meets the profile ``r(x) = e^{i Omega x}``
+    through its linear contact spring ``K_H,s``; with the leading wheelset at ``x = v t``,
+    wheelset ``s`` (``lags[s]`` behind it) sees ``r_s(t) = e^{i (omega t - Omega lag_s)}``,
+    ``omega = Omega v``.  The complex amplitudes ``X`` of the vehicle DOFs solve
+
+        (K + K_c - w^2 M + i w C) X = K_c r_hat,   r_hat_s = e^{-i Omega lag_s},
+
+    ``K_c = diag(K_H)`` on the wheelset DOFs, ``w = omega``.  A real profile
+    ``a cos(Omega x + phi)`` gives ``Re(a e^{i phi} X e^{i omega t})`` (``Im`` for a sine),
+    velocities ``i w X`` and accelerations ``-w^2 X``.
+
+    With ``time_step`` the result is instead the exact steady state of the average-
+    acceleration Newmark scheme (beta = 1/4, gamma = 1/2) sampled at ``t_n = n dt``: that
+    scheme is the trapezoidal rule, whose response to a sampled harmonic is the continuous
+    one at the warped frequency ``w = (2 / dt) tan(omega dt / 2)`` (the bilinear transform),
+    with the same input phases; velocities and accelerations are again ``i w X`` and
+    ``-w^2 X`` with that ``w``.
+
+    Parameters
+    ----------
+    model : VehicleModel
+        From :func:`build_vehicle`.
+    contact_stiffness : array_like
+        K_H of wheelsets 1..4, N/m (``railvti.contact.linear_stiffness`` of the static
+        wheel loads).
+    lags : array_like
+        Each wheelset's distance behind the leading wheelset, m (``Vehicle.wheelset_lags``).
+    wavenumber : float or array_like
+        Omega of the irregularity, rad/m.
+    speed : float
+        v, m/s.
+    time_step : float, optional
+        dt of a Newmark run to reproduce, s.
+
+    Returns
+    -------
+    w : ndarray
+        The circular frequency of the dynamic matrix, rad/s (``omega``, or the warped one),
+        shape of ``wavenumber``.
+    X : ndarray
+        Complex amplitudes per unit irregularity amplitude, shape ``wavenumber.shape + (n_dof,)``.
+    """
+    kh = np.asarray(contact_stiffness, dtype=float)
+    lags = np.asarray(lags, dtype=float)
+    Omega = np.asarray(wavenumber, dtype=float)
+    omega = Omega * speed
+    w = omega if time_step is None else 2.0 / time_step * np.tan(omega * time_step / 2.0)
+    wheels = np.asarray(model.wheelset_dof)
+    K = model.K.copy()
+    K[wheels, wheels] += kh
+    F = np.zeros(Omega.shape + (model.n_dof,), complex)
+    F[..., wheels] = kh * np.exp(-1j * Omega[..., None] * lags)
+    Z = K - (w**2)[..., None, None] * model.M + 1j * w[..., None, None] * model.C
+    X = np.linalg.solve(Z, F[..., None])[..., 0]
+    return w, X
