@@ -1,0 +1,182 @@
+"""The equipment-tuning study: its script, and its metric against a frequency-domain oracle.
+
+The oracle: with linear contact on a rigid track the system is linear and time-invariant,
+and a ``psd`` irregularity is a finite sum of harmonics ``a_k cos(Omega_k x + phi_k)``, so
+the steady-state car body acceleration is ``sum_k a_k |H_k| cos(omega_k t + ...)`` with
+``H_k`` from the vehicle matrices (``railvti.vehicle.rigid_track_response``) and its mean
+square ``sum_k a_k^2 |H_k|^2 / 2`` plus cross terms.  The profile here is built so that
+every ``omega_k`` is a whole multiple of one base frequency: over whole periods of it the
+cross terms vanish exactly, and the sampled average-acceleration Newmark scheme (the
+trapezoidal rule) has the steady state of the continuous system at the warped frequency
+``(2/dt) tan(omega dt / 2)``.  What is left between the time and frequency domains is the
+start transient, which a smooth ramp of the profile and 20 s of decay make negligible.
+"""
+
+import math
+import re
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import railvti
+from railvti.comfort import comfort_indices
+from railvti.integrate import irregularity_on_steps, run
+from railvti.tuning import dva_tuning, refine_minimum, rigid_track_mean_square
+
+from conftest import PRESETS
+
+ROOT = Path(__file__).resolve().parents[1]
+F_KEY = "vehicles[0].equipment[0].frequency"
+Z_KEY = "vehicles[0].equipment[0].damping_ratio"
+
+# The profile: n components on [Omega_min, Omega_max] with Omega_min = (m + 1/2) dOmega, so
+# that Omega_k = Omega_min + (k - 1/2) dOmega = (m + k) dOmega: all frequencies are whole
+# multiples of delta = v dOmega / (2 pi), common period T = 1/delta (4.374 s at 250 km/h).
+N_COMP, WL_MIN, M_OFF = 200, 1.5, 2
+WL_MAX = 1 / ((M_OFF + 0.5) / WL_MIN / (N_COMP + M_OFF + 0.5))  # 121.5 m
+SPEED = 250 / 3.6
+PERIOD = N_COMP / (SPEED * (1 / WL_MIN - 1 / WL_MAX))
+STEPS_PER_PERIOD = 875  # dt = T / 875 = 5.0 ms
+RAMP, DECAY, PERIODS = 4.0, 20.0, 2  # s of ramp, s of decay (bounce: e-fold 2.8 s), periods kept
+
+
+@pytest.fixture(scope="module")
+def base():
+    """The study's preset on a rigid track with 4 modes and the periodic profile."""
+    d = tomllib.loads(railvti.load_scenario(PRESETS / "paper-equipment.toml").to_toml())
+    dt = PERIOD / STEPS_PER_PERIOD
+    n_steps = STEPS_PER_PERIOD * (round((RAMP + DECAY) / PERIOD) + PERIODS)
+    d["vehicles"][0]["flexible_modes"] = 4
+    d["run"] = {"speed": SPEED, "time_step": dt, "start": 30.0, "end": 30.0 + SPEED * dt * (n_steps - 0.5)}
+    d["track"] = {"model": "rigid", "length": 50.0 + SPEED * dt * n_steps}
+    d["output"] = {"every": 1}
+    d["irregularity"] = [dict(kind="psd", spectrum="german-low", wavelength_min=WL_MIN, wavelength_max=WL_MAX,
+                              seed=3, components=N_COMP)]
+    sc = railvti.scenario_from_dict(d)
+    assert sc.run.n_steps == n_steps
+    return sc
+
+
+def tuned(sc, ratio, zeta):
+    f1 = dva_tuning(sc.vehicles[0]).f1
+    return sc.with_key(F_KEY, ratio * f1).with_key(Z_KEY, zeta)
+
+
+def steady_centre_acceleration(sc):
+    """Time domain: the profile switched on by a raised-cosine ramp; the last whole periods."""
+    n = sc.run.n_steps
+    t = np.arange(n + 1) * sc.run.time_step
+    ramp = np.where(t < RAMP, 0.5 * (1 - np.cos(np.pi * t / RAMP)), 1.0)
+    raw = run(sc, irregularity_under_wheels=irregularity_on_steps(sc, n) * ramp[:, None])
+    assert raw.carbody_acceleration.shape[2] and sc.carbody_points[0] == sc.vehicles[0].carbody_length / 2
+    return raw.carbody_acceleration[-PERIODS * STEPS_PER_PERIOD:, 0, 0]
+
+
+def rms(a):
+    return float(np.sqrt(np.mean(a**2)))
+
+
+def test_dva_tuning_values():
+    """mu from the closed-form free-free mode (beta_1 L = 4.730041, integral Y^2 = L) at L/2."""
+    sc = railvti.load_scenario(PRESETS / "paper-equipment.toml")
+    v = sc.vehicles[0]
+    bl = 4.730040744862704
+    s = (math.cosh(bl) - math.cos(bl)) / (math.sinh(bl) - math.sin(bl))
+    y = math.cosh(bl / 2) + math.cos(bl / 2) - s * (math.sinh(bl / 2) + math.sin(bl / 2))
+    mu = v.equipment[0].mass * y**2 / v.carbody_mass
+    f1 = bl**2 / v.carbody_length**2 * math.sqrt(v.carbody_bending_stiffness / (v.carbody_mass / v.carbody_length))
+    d = dva_tuning(v)
+    assert d.f1 == pytest.approx(f1 / (2 * math.pi), rel=1e-12) and d.f1 == pytest.approx(7.3793, abs=1e-4)
+    assert d.mu == pytest.approx(mu, rel=1e-9) and d.mu == pytest.approx(0.15556, abs=1e-5)
+    assert d.frequency_ratio == pytest.approx(1 / (1 + mu), rel=1e-9)
+    assert d.damping_ratio == pytest.approx(math.sqrt(3 * mu / (8 * (1 + mu) ** 3)), rel=1e-9)
+    assert d.h2_frequency_ratio == pytest.approx(math.sqrt(1 + mu / 2) / (1 + mu), rel=1e-9)
+    # the preset's base mount is the Den Hartog tuning (rounded in the file)
+    assert v.equipment[0].frequency == pytest.approx(d.frequency, abs=1e-3)
+    assert v.equipment[0].damping_ratio == pytest.approx(d.damping_ratio, abs=1e-4)
+
+
+@pytest.mark.parametrize("ratio,zeta", [(0.6, 0.1), ("dva", "dva"), (1.3, 0.1)])
+def test_rms_and_wz_equal_the_frequency_domain(base, ratio, zeta):
+    dva = dva_tuning(base.vehicles[0])
+    if ratio == "dva":
+        ratio, zeta = dva.frequency_ratio, dva.damping_ratio
+    sc = tuned(base, ratio, zeta)
+    a = steady_centre_acceleration(sc)
+    exact = math.sqrt(rigid_track_mean_square(sc, newmark=True))
+    # over whole periods only the transient is left: it decays as e^{-zeta w t} (bounce,
+    # zeta 0.073 at 0.79 Hz: e^{-7} after 20 s) from the small remainder the ramp leaves
+    assert rms(a) == pytest.approx(exact, rel=1e-4)
+    # the continuous system: the scheme's frequency warping (omega dt)^2 / 12 ~ 0.4 % at
+    # 10 Hz moves the mount and bending resonances a little (second order in dt)
+    assert rms(a) == pytest.approx(math.sqrt(rigid_track_mean_square(sc)), rel=1.5e-2)
+    # Sperling: the B_z-weighted r.m.s. of whole periods of harmonics is exact by FFT
+    wz = 4.42 * rigid_track_mean_square(sc, newmark=True, weighting="sperling-z") ** 0.15
+    assert comfort_indices(a, sc.run.time_step)["sperling_wz"] == pytest.approx(wz, rel=1e-4)
+
+
+def test_optimum_over_frequency_agrees_with_the_frequency_domain(base):
+    """At fixed zeta = 0.1: the time-domain grid optimum (parabola through the smallest r.m.s.
+    and its neighbours) against the frequency domain on the same grid and a fine scan."""
+    zeta = 0.1
+    ratios = np.linspace(0.75, 1.15, 9)
+    td = [rms(steady_centre_acceleration(tuned(base, r, zeta))) for r in ratios]
+    fd = [math.sqrt(rigid_track_mean_square(tuned(base, r, zeta), newmark=True)) for r in ratios]
+    x_td, y_td, i_td = refine_minimum(ratios, td)
+    x_fd, y_fd, i_fd = refine_minimum(ratios, fd)
+    assert 0 < i_td < len(ratios) - 1 and i_td == i_fd
+    assert x_td == pytest.approx(x_fd, abs=1e-3) and y_td == pytest.approx(y_fd, rel=1e-4)
+    # the continuous system's optimum, on a 0.0025 grid: the parabola on a 0.05 grid and the
+    # scheme's warping of both resonances (~0.4 %) leave it within 0.01
+    fine = np.arange(x_fd - 0.05, x_fd + 0.05, 0.0025)
+    best = fine[np.argmin([rigid_track_mean_square(tuned(base, r, zeta)) for r in fine])]
+    assert x_td == pytest.approx(best, abs=1e-2)
+
+
+def test_tuned_mount_lowers_wz_below_the_rigid_mount(base):
+    """simulate() (static start, comfort after settle): a mount at the DVA tuning gives a lower
+    W_z at the car body centre than the rigid mount, and both match the frequency domain."""
+    settle = SPEED * base.run.time_step * (base.run.n_steps - PERIODS * STEPS_PER_PERIOD)
+    sc = base.with_key("output.settle", settle)
+    dva = dva_tuning(sc.vehicles[0])
+    elastic = tuned(sc, dva.frequency_ratio, dva.damping_ratio)
+    item = sc.vehicles[0].equipment[0]
+    rigid = sc.with_key("vehicles[0].equipment", [{"mass": item.mass, "position": item.position}])
+    wz = {}
+    for name, case in (("elastic", elastic), ("rigid", rigid)):
+        ds = railvti.simulate(case)
+        wz[name] = float(ds["sperling_wz"].sel(vehicle=1, carbody_point=case.carbody_points[0]))
+        oracle = 4.42 * rigid_track_mean_square(case, newmark=True, weighting="sperling-z") ** 0.15
+        # the static start's transient after 24 s and the one extra sample of the record
+        assert wz[name] == pytest.approx(oracle, rel=2e-3)
+    assert wz["elastic"] < wz["rigid"] - 0.2
+
+
+def test_quick_script_writes_figure_table_and_optimum(tmp_path):
+    out = tmp_path / "quick"
+    proc = subprocess.run([sys.executable, str(ROOT / "examples" / "equipment_tuning.py"), "--quick", "-o", str(out),
+                           "--workers", "2"], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    png, table = out / "equipment_tuning.png", out / "equipment_tuning.csv"
+    assert png.stat().st_size > 20_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    m = re.search(r"^optimum f_e/f_1 = ([0-9.]+), zeta = ([0-9.]+) \(DVA formula ([0-9.]+), ([0-9.]+)\)$",
+                  proc.stdout, re.M)
+    assert m, proc.stdout
+    ratio, zeta, dva_f, dva_z = map(float, m.groups())
+    d = dva_tuning(railvti.load_scenario(PRESETS / "paper-equipment.toml").vehicles[0])
+    assert (dva_f, dva_z) == (round(d.frequency_ratio, 3), round(d.damping_ratio, 3))
+    assert 0.7 - 0.05 <= ratio <= 1.2 + 0.05 and 0.05 <= zeta <= 0.2  # the quick grid's span (+ a parabola)
+    import csv
+
+    rows = list(csv.DictReader(table.open()))
+    assert [r["case"] for r in rows].count("grid") == 6
+    by = {r["case"]: r for r in rows}
+    assert {"DVA formula (Den Hartog)", "rigid mount", "no equipment", "rigid car body, rigid mount"} <= set(by)
+    for r in rows:
+        assert float(r["rms_acceleration_m_s2"]) > 0 and float(r["sperling_wz"]) > 0
+    best_grid = min(float(r["sperling_wz"]) for r in rows if r["case"] == "grid")
+    assert best_grid < float(by["rigid mount"]["sperling_wz"])
