@@ -49,6 +49,10 @@ def test_immutable_and_round_trip(example):
     varied = example.with_key("vehicles[0].carbody_bending_stiffness", 4.8e9)
     assert varied.vehicles[0].carbody_bending_stiffness == 4.8e9
     assert example.vehicles[0].carbody_bending_stiffness == 2.4e9
+    # list elements can be replaced too: to_dict gives plain lists, not tuples
+    assert example.with_key("output.rail_points[0]", 70.0).output.rail_points == (70.0,)
+    item = example.with_key("vehicles[0].equipment[0]", {"mass": 3000.0, "position": 10.0}).vehicles[0].equipment[0]
+    assert (item.mass, item.position, item.rigid) == (3000.0, 10.0, True)
 
 
 def test_key_paths():
@@ -183,6 +187,13 @@ def test_check_and_modes_cli():
     assert any(m["motion"] == "carbody bending 1" for m in v["modes"])
     r = CliRunner().invoke(main, ["modes", str(EXAMPLE)])
     assert r.exit_code == 0 and "carbody bending 1" in r.output
+
+
+@pytest.mark.parametrize("name", __import__("railvti.presets", fromlist=["preset_names"]).preset_names())
+def test_every_preset_checks(name):
+    r = CliRunner().invoke(main, ["check", "--preset", name])
+    assert r.exit_code == 0 and r.exception is None, r.output
+    assert r.output.rstrip().endswith("valid")
 
 
 def test_measured_profile_must_cover_the_wheels(example_dict, tmp_path):

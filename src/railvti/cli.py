@@ -84,7 +84,9 @@ def _summary_lines(s: Scenario) -> list[str]:
             f"k_p {v.primary_stiffness:.4g} N/m, k_s {v.secondary_stiffness:.4g} N/m"
         )
         for k, e in enumerate(v.equipment):
-            mount = "rigid mount" if e.rigid else f"k {e.stiffness:.4g} N/m, c {e.damping or 0:.4g} N s/m"
+            mount = "rigid mount" if e.rigid else f"k {e.mount_stiffness:.4g} N/m, c {e.mount_damping:.4g} N s/m"
+            if e.frequency is not None:
+                mount += f" (f_e {e.frequency:g} Hz, zeta {e.damping_ratio or 0:g})"
             lines.append(f"  equipment {k + 1}: {e.mass:g} kg at {e.position:g} m, {mount}")
         p0 = static_wheel_loads(v, g)
         lines.append("  static wheel loads: " + ", ".join(f"{p / 1e3:.2f}" for p in p0) + " kN")

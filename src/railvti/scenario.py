@@ -408,14 +408,14 @@ class Scenario(_Params):
         return tuple(lag for v in self.vehicles for lag in v.wheelset_lags)
 
     def to_dict(self) -> dict:
-        """The scenario as plain data (defaults filled in, ``None`` left out)."""
-        return self.model_dump(mode="python", exclude_none=True)
+        """The scenario as plain data: dicts, lists and scalars (defaults filled in, ``None`` left out)."""
+        return _lists(self.model_dump(mode="python", exclude_none=True))
 
     def to_toml(self) -> str:
         """The scenario as TOML text that :func:`scenario_from_dict` reads back."""
         import tomli_w
 
-        return tomli_w.dumps(_lists(self.to_dict()))
+        return tomli_w.dumps(self.to_dict())
 
     def with_key(self, key: str, value: Any) -> "Scenario":
         """Return a copy with the value at dotted ``key`` (``vehicles[0].carbody_mass``) set."""
