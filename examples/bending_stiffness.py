@@ -32,7 +32,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from railvti.presets import sweep_preset_path  # noqa: E402
-from railvti.results import after_settle, read_result  # noqa: E402
+from railvti.results import read_result, rms_after_settle  # noqa: E402
 from railvti.scenario import read_toml  # noqa: E402
 from railvti.sweep import SweepError, load_sweep, run_sweep, sweep_from_dict  # noqa: E402
 from railvti.vehicle import build_vehicle  # noqa: E402
@@ -56,8 +56,7 @@ def _rows(name: str, sweep, summary, out_dir: Path, ei_base: float, rigid_peak: 
     for case, row in zip(sweep.cases, summary.rows):
         if row["status"] != "ok":
             raise SystemExit(f"case {row['case']} failed: {row['error']}")
-        ds = after_settle(read_result(out_dir / "cases" / f"{row['case']}.nc"))
-        acc = ds.carbody_acceleration.isel(vehicle=0, carbody_point=0).values
+        ds = read_result(out_dir / "cases" / f"{row['case']}.nc")
         vehicle = case.scenario.vehicles[0]
         seed = case.scenario.irregularity[0].seed
         peak = row["max_abs_carbody_centre_acceleration"]
@@ -69,7 +68,7 @@ def _rows(name: str, sweep, summary, out_dir: Path, ei_base: float, rigid_peak: 
             "bending_stiffness_N_m2": vehicle.carbody_bending_stiffness,
             "f1_hz": float(build_vehicle(vehicle).carbody.frequencies_hz[0]) if vehicle.flexible_modes else float("nan"),
             "peak_centre_acceleration_m_s2": peak,
-            "rms_centre_acceleration_m_s2": float(np.sqrt(np.mean((acc - acc.mean()) ** 2))),
+            "rms_centre_acceleration_m_s2": rms_after_settle(ds),
             "sperling_wz_centre": row.get("sperling_wz"),
             "peak_over_rigid_percent": 100 * (peak / rigid_peak[seed] - 1) if rigid_peak else float("nan"),
         })

@@ -36,10 +36,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from railvti.presets import sweep_preset_path  # noqa: E402
-from railvti.results import read_result  # noqa: E402
+from railvti.results import read_result, rms_after_settle  # noqa: E402
 from railvti.sweep import load_sweep, run_sweep, sweep_from_dict  # noqa: E402
-from railvti.tuning import (dva_tuning, grid_optimum, harmonic_mean_square, rigid_track_spectrum,  # noqa: E402
-                            rms_after_settle)
+from railvti.tuning import dva_tuning, grid_optimum, harmonic_mean_square, rigid_track_spectrum  # noqa: E402
 
 SWEEP = "paper-equipment"
 F_KEY = "vehicles[0].equipment[0].frequency"

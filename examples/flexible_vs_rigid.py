@@ -27,7 +27,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from railvti.presets import sweep_preset_path  # noqa: E402
-from railvti.results import after_settle, read_result  # noqa: E402
+from railvti.results import after_settle, read_result, rms_after_settle  # noqa: E402
 from railvti.sweep import load_sweep, run_sweep  # noqa: E402
 
 SWEEP = "paper-flexible-vs-rigid"
@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> None:
             "model": label,
             "flexible_modes": row["vehicles[0].flexible_modes"],
             "peak_centre_acceleration_m_s2": row["max_abs_carbody_centre_acceleration"],
-            "rms_centre_acceleration_m_s2": float(np.sqrt(np.mean((acc - acc.mean()) ** 2))),
+            "rms_centre_acceleration_m_s2": rms_after_settle(ds, x_centre),
             "sperling_wz_centre": row.get("sperling_wz"),
             "max_rail_displacement_mm": 1e3 * row["max_rail_displacement"],
             "min_contact_force_kN": 1e-3 * row["min_contact_force"],

@@ -13,7 +13,7 @@ import pytest
 
 from railvti import load_scenario, scenario_from_dict, simulate
 from railvti.presets import preset_path, sweep_preset_names
-from railvti.results import after_settle
+from railvti.results import after_settle, rms_after_settle
 from railvti.vehicle import build_vehicle
 
 EXAMPLES = Path(__file__).parent.parent / "examples"
@@ -37,6 +37,20 @@ def runs(preset):
 
 def _peak(ds) -> float:
     return ds.attrs["max_abs_carbody_centre_acceleration"]
+
+
+def test_after_settle_keeps_the_record_after_settle_metres(preset, runs):
+    ds = runs[1.0]
+    x0 = preset.run.start + preset.output.settle
+    step = preset.run.speed_ms * preset.run.time_step
+    assert x0 - 1e-9 <= float(ds.leading_wheelset_position[0]) < x0 + step
+    again = after_settle(ds)
+    assert again.sizes["time"] == ds.sizes["time"]
+    raw = simulate(preset)
+    assert raw.attrs["settle"] == preset.output.settle and after_settle(raw).sizes["time"] == ds.sizes["time"]
+    assert raw.attrs["settle"] == preset.output.settle  # after_settle leaves its input alone
+    acc = ds.carbody_acceleration.isel(vehicle=0, carbody_point=0).values
+    assert rms_after_settle(ds) == pytest.approx(np.std(acc), rel=1e-12)
 
 
 def test_rail_displacement_insensitive_to_carbody_flexibility(runs):

@@ -17,8 +17,8 @@ import xarray as xr
 from .integrate import RawRun, run
 from .scenario import Scenario
 
-__all__ = ["simulate", "to_dataset", "write_result", "read_result", "after_settle", "comfort_table", "SUMMARY_KEYS",
-           "COMFORT_KEYS"]
+__all__ = ["simulate", "to_dataset", "write_result", "read_result", "after_settle", "rms_after_settle",
+           "comfort_table", "SUMMARY_KEYS", "COMFORT_KEYS"]
 
 SUMMARY_KEYS = (
     "max_abs_carbody_centre_acceleration",
@@ -116,10 +116,35 @@ _COMFORT_NAMES = {
 
 
 def after_settle(ds: xr.Dataset) -> xr.Dataset:
-    """The steps of ``ds`` once the leading wheelset has run ``settle`` metres (attribute)."""
+    """The steps of ``ds`` once the leading wheelset has run ``settle`` metres (attribute).
+
+    The returned dataset's ``settle`` attribute is 0, so applying it again changes nothing.
+    """
     x = ds.leading_wheelset_position.values
     keep = (x - x[0]) >= float(ds.attrs.get("settle", 0.0)) - 1e-9
-    return ds.isel(time=np.flatnonzero(keep))
+    out = ds.isel(time=np.flatnonzero(keep))
+    out.attrs = {**ds.attrs, "settle": 0.0}  # a new dict: isel shares the attrs of ds
+    return out
+
+
+def rms_after_settle(ds, point: float | None = None, vehicle: int = 1, variable: str = "carbody_acceleration") -> float:
+    """R.m.s. (about its mean) of a car body output of a result after ``output.settle``.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A result (:func:`railvti.simulate` or :func:`railvti.results.read_result`).
+    point : float, optional
+        Car body point (m from the rear end); default the first output point (L/2 by default).
+    vehicle : int
+        Vehicle number (1 = front).
+    variable : str
+        ``carbody_acceleration`` (m/s^2, default) or ``carbody_displacement``.
+    """
+    da = after_settle(ds)[variable].sel(vehicle=vehicle)
+    da = da.isel(carbody_point=0) if point is None else da.sel(carbody_point=point)
+    a = np.asarray(da.values, dtype=float)
+    return float(np.sqrt(np.mean((a - a.mean()) ** 2)))
 
 
 def comfort_table(ds: xr.Dataset) -> list[dict]:

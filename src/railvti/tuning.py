@@ -7,8 +7,7 @@ mass is the car body mass ``m_c`` and its displacement at ``xi_e`` is ``Y_1(xi_e
 the mass ratio is ``mu = m_e Y_1(xi_e)^2 / m_c``.  :func:`dva_tuning` gives the classic
 tuning rules for it; :func:`grid_optimum` locates the minimum of a study's map over
 (frequency, damping ratio), refined between grid points by parabolas;
-:func:`rms_after_settle` is the r.m.s. of a result's car body acceleration after
-``output.settle``; :func:`rigid_track_spectrum`, :func:`rigid_track_mean_square` and
+:func:`rigid_track_spectrum`, :func:`rigid_track_mean_square` and
 :func:`harmonic_mean_square` the frequency-domain steady state on a rigid track under
 ``psd`` irregularities (the oracle of the study's time-domain figures, and their expected
 values over all realisations of the profile).
@@ -24,8 +23,8 @@ import numpy as np
 from .carbody import mode_shape
 from .scenario import PsdIrregularity, Scenario, Vehicle
 
-__all__ = ["DvaTuning", "dva_tuning", "refine_minimum", "grid_optimum", "rms_after_settle",
-           "rigid_track_spectrum", "rigid_track_mean_square", "harmonic_mean_square"]
+__all__ = ["DvaTuning", "dva_tuning", "refine_minimum", "grid_optimum", "rigid_track_spectrum",
+           "rigid_track_mean_square", "harmonic_mean_square"]
 
 
 @dataclass(frozen=True)
@@ -140,28 +139,6 @@ def grid_optimum(x, z, values) -> dict:
     zr, vz, _ = refine_minimum(z, v[i, :])
     return {"x": xr, "z": zr, "value": min(vx, vz), "i": int(i), "j": int(j),
             "grid_x": float(np.asarray(x)[i]), "grid_z": float(np.asarray(z)[j]), "grid_value": float(v[i, j])}
-
-
-def rms_after_settle(ds, point: float | None = None, vehicle: int = 1, variable: str = "carbody_acceleration") -> float:
-    """R.m.s. (about its mean) of a car body output of a result after ``output.settle``.
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        A result (:func:`railvti.simulate` or :func:`railvti.results.read_result`).
-    point : float, optional
-        Car body point (m from the rear end); default the first output point (L/2 by default).
-    vehicle : int
-        Vehicle number (1 = front).
-    variable : str
-        ``carbody_acceleration`` (m/s^2, default) or ``carbody_displacement``.
-    """
-    from .results import after_settle
-
-    da = after_settle(ds)[variable].sel(vehicle=vehicle)
-    da = da.isel(carbody_point=0) if point is None else da.sel(carbody_point=point)
-    a = np.asarray(da.values, dtype=float)
-    return float(np.sqrt(np.mean((a - a.mean()) ** 2)))
 
 
 def rigid_track_spectrum(scenario: Scenario, point: float | None = None,
