@@ -134,6 +134,19 @@ def test_damping_ratio_of_a_single_oscillator():
     assert m.frequency_hz == pytest.approx(5 / (2 * np.pi))
 
 
+def test_symmetric_bogie_pairs_are_named_with_their_phase(example):
+    """Equal bogies: bounce splits into an in-phase and an anti-phase mode; the in-phase one
+    (both bogies down together) is the one that drives the symmetric first bending mode."""
+    modes = vehicle_modes(example.vehicles[0])["modes"]
+    bounce = {m.motion: m for m in modes if m.motion.startswith("bogie 1/2 bounce")}
+    assert set(bounce) == {"bogie 1/2 bounce, in phase", "bogie 1/2 bounce, in anti-phase"}
+    shares = lambda m: dict(m.participation)  # noqa: E731
+    assert shares(bounce["bogie 1/2 bounce, in phase"]).get("carbody bending 1", 0) > 0.01
+    assert "carbody bending 1" not in shares(bounce["bogie 1/2 bounce, in anti-phase"])  # below 1 %
+    # a lone dominant DOF keeps its plain name
+    assert any(m.motion == "carbody bending 1" for m in modes)
+
+
 def test_modes_name_every_motion(example):
     res = vehicle_modes(example.vehicles[0])
     motions = [m.motion for m in res["modes"]]

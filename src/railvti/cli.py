@@ -196,9 +196,11 @@ def modes(file: str | None, preset: str | None, as_json: bool, max_frequency: fl
         click.echo("  on rigid rails:")
         click.echo(f"  {'#':>3} {'frequency Hz':>13} {'damping':>8}  motion")
         for k, m in enumerate(v["modes"]):
-            others = ", ".join(f"{n} {p:.0%}" for n, p in list(m["participation"].items())[1:])
+            shares = list(m["participation"].items())
+            pair = "/" in m["motion"]  # a pair of like parts: show both shares
+            others = ", ".join(f"{n} {p:.0%}" for n, p in (shares if pair else shares[1:]))
             click.echo(f"  {k + 1:>3} {m['frequency_hz']:13.3f} {m['damping_ratio']:8.4f}  {m['motion']}"
-                       + (f"  (with {others})" if others else ""))
+                       + (f"  ({'' if pair else 'with '}{others})" if others else ""))
 
 
 def _run_summary(ds) -> list[str]:

@@ -21,6 +21,7 @@ harmonic irregularity, solved in the frequency domain (the oracle of the time-do
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -236,12 +237,17 @@ class Mode:
     participation: tuple[tuple[str, float], ...] = ()
 
 
+_NUMBERED = re.compile(r"(\w+) (\d+) (.+)")
+
+
 def natural_modes(M: np.ndarray, C: np.ndarray, K: np.ndarray, names) -> list[Mode]:
     """Damped natural modes of ``M x'' + C x' + K x = 0`` by the state-space eigenproblem.
 
     Each mode's ``frequency_hz`` is ``|lambda| / (2 pi)`` and its damping ratio
     ``-Re(lambda) / |lambda|``; its ``motion`` is the DOF holding the largest share of the
-    mode's kinetic energy ``Re(conj(x_i) (M x)_i)``.  Overdamped pairs (two real
+    mode's kinetic energy ``Re(conj(x_i) (M x)_i)``, or, when the two largest shares are
+    like DOFs of two numbered parts each holding more than a quarter (the two bogies of a
+    symmetric vehicle), both with their phase: ``"bogie 1/2 bounce, in anti-phase"``.  Overdamped pairs (two real
     eigenvalues with the same dominant DOF) are reported as one mode with damping ratio
     >= 1; rigid-body (zero) eigenvalues are left out.
     """
@@ -257,18 +263,28 @@ def natural_modes(M: np.ndarray, C: np.ndarray, K: np.ndarray, names) -> list[Mo
         e = np.real(np.conj(x) * (M @ x))
         e = np.clip(e, 0.0, None)
         e = e / e.sum() if e.sum() > 0 else e
-        order = np.argsort(e)[::-1]
-        return tuple((names[i], float(e[i])) for i in order[:3] if e[i] > 0.01)
+        order = [i for i in np.argsort(e)[::-1][:3] if e[i] > 0.01]
+        return tuple((names[i], float(e[i])) for i in order), order
+
+    def label(x: np.ndarray, part, order) -> str:
+        """The dominant DOF, or a pair of like DOFs ("bogie 1/2 bounce") moving together."""
+        if len(part) > 1 and part[1][1] > 0.25:
+            a, b = (_NUMBERED.fullmatch(name) for name, _ in part[:2])
+            if a and b and a[1] == b[1] and a[3] == b[3]:
+                phase = "in phase" if np.real(x[order[0]] * np.conj(x[order[1]])) > 0 else "in anti-phase"
+                first, second = sorted((a[2], b[2]), key=int)
+                return f"{a[1]} {first}/{second} {a[3]}, {phase}"
+        return part[0][0]
 
     for lam_i, x in zip(lam, vec.T):
         mag = abs(lam_i)
         if mag < 1e-6 * scale:
             continue
-        part = share(x[:n])
+        part, order = share(x[:n])
         if abs(lam_i.imag) > 1e-9 * mag:
             if lam_i.imag < 0:
                 continue
-            modes.append(Mode(mag / (2 * np.pi), -lam_i.real / mag, part[0][0], part))
+            modes.append(Mode(mag / (2 * np.pi), -lam_i.real / mag, label(x[:n], part, order), part))
         elif lam_i.real < 0:
             real_by_motion.setdefault(part[0][0], []).append(lam_i.real)
     for motion, roots in real_by_motion.items():
