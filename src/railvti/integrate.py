@@ -97,40 +97,71 @@ def build_train(scenario: Scenario) -> Train:
 
 
 @numba.njit(cache=True)
-def _sym_band_matvec(ab, x, out, scale):
-    """out += scale * A x for symmetric A in lower band form ab[d, j] = A[j + d, j]."""
+def _full_rows(ab):
+    """A symmetric matrix in lower band form ``ab[d, j] = A[j + d, j]`` by rows:
+    ``R[i, bw + d] = A[i, i + d]`` for ``-bw <= d <= bw`` (zero outside the matrix)."""
     bw = ab.shape[0] - 1
+    n = ab.shape[1]
+    R = np.zeros((n, 2 * bw + 1))
+    for d in range(bw + 1):
+        for j in range(n - d):
+            R[j, bw + d] = ab[d, j]
+            R[j + d, bw - d] = ab[d, j]
+    return R
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _band_matvec2(RA, x, RB, y, out):
+    """out += A x + B y, A and B by rows (:func:`_full_rows`, one bandwidth)."""
+    bw = (RA.shape[1] - 1) // 2
     n = x.shape[0]
-    for j in range(n):
-        xj = x[j]
-        acc = ab[0, j] * xj
-        for d in range(1, bw + 1):
-            i = j + d
-            if i >= n:
-                break
-            a = ab[d, j]
-            acc += a * x[i]
-            out[i] += scale * a * xj
-        out[j] += scale * acc
+    for i in range(n):
+        acc = 0.0
+        if bw <= i < n - bw:
+            for k in range(2 * bw + 1):
+                acc += RA[i, k] * x[i + k - bw] + RB[i, k] * y[i + k - bw]
+        else:
+            for k in range(max(0, bw - i), min(2 * bw + 1, n - i + bw)):
+                acc += RA[i, k] * x[i + k - bw] + RB[i, k] * y[i + k - bw]
+        out[i] += acc
 
 
 @numba.njit(cache=True)
-def _chol_solve(cb, b):
-    """Solve L L^T x = b in place, L the lower band Cholesky factor cb[d, j] = L[j + d, j]."""
+def _unit_factor(cb):
+    """The band Cholesky factor ``cb[d, j] = L[j + d, j]`` as ``L = U S``, U unit lower:
+    ``fwd[i, d] = U[i, i - d]``, ``bwd[i, d] = U[i + d, i]`` (d = 1..bw) and ``s2inv = 1/S^2``."""
     bw = cb.shape[0] - 1
+    n = cb.shape[1]
+    fwd = np.zeros((n, bw + 1))
+    bwd = np.zeros((n, bw + 1))
+    s2inv = np.empty(n)
+    for j in range(n):
+        s2inv[j] = 1.0 / (cb[0, j] * cb[0, j])
+        for d in range(1, bw + 1):
+            if j + d < n:
+                u = cb[d, j] / cb[0, j]
+                bwd[j, d] = u
+                fwd[j + d, d] = u
+    return fwd, bwd, s2inv
+
+
+@numba.njit(cache=True)
+def _chol_solve(fwd, bwd, s2inv, b, first):
+    """Solve ``U S^2 U^T x = b`` in place (:func:`_unit_factor`); ``b[:first]`` must be zero.
+
+    With a unit diagonal neither substitution divides; the forward one starts at ``first``."""
+    bw = fwd.shape[1] - 1
     n = b.shape[0]
-    for i in range(n):
+    for i in range(first, n):
         s = b[i]
-        lo = max(0, i - bw)
-        for j in range(lo, i):
-            s -= cb[i - j, j] * b[j]
-        b[i] = s / cb[0, i]
+        for d in range(min(bw, i - first), 0, -1):
+            s -= fwd[i, d] * b[i - d]
+        b[i] = s
     for i in range(n - 1, -1, -1):
-        s = b[i]
-        hi = min(n - 1, i + bw)
-        for k in range(i + 1, hi + 1):
-            s -= cb[k - i, i] * b[k]
-        b[i] = s / cb[0, i]
+        s = b[i] * s2inv[i]
+        for d in range(min(bw, n - 1 - i), 0, -1):
+            s -= bwd[i, d] * b[i + d]
+        b[i] = s
 
 
 @numba.njit(cache=True)
@@ -150,10 +181,11 @@ def _locate(x, h, n_el):
 
 
 @numba.njit(cache=True)
-def _column(cb, n, dof):
-    z = np.zeros(n)
+def _column(fwd, bwd, s2inv, dof):
+    """Column ``dof`` of the inverse of the factorised matrix."""
+    z = np.zeros(fwd.shape[0])
     z[dof] = 1.0
-    _chol_solve(cb, z)
+    _chol_solve(fwd, bwd, s2inv, z, dof)
     return z
 
 
@@ -192,7 +224,10 @@ def _loop(
             H[i, s] = v_Ainv[i, wheel_dof[s]]
 
     Ns = np.zeros((nw, 4))
-    g = np.zeros((nw, nt))
+    fwd, bwd, s2inv = _unit_factor(t_chol)
+    RM = _full_rows(t_M)
+    RC = _full_rows(t_C)
+    z = np.zeros(nt)
     n_rp = rail_dofs.shape[0]
     n_c = centre_rows.shape[0]
     n_out = P_out.shape[0]
@@ -216,9 +251,8 @@ def _loop(
                 p_[i] = a0 * Dt[i] + a2 * Vt[i] + a3 * At[i]
                 q_[i] = a1 * Dt[i] + a4 * Vt[i] + a5 * At[i]
                 bt[i] = -t_f0[i]
-            _sym_band_matvec(t_M, p_, bt, 1.0)
-            _sym_band_matvec(t_C, q_, bt, 1.0)
-            _chol_solve(t_chol, bt)
+            _band_matvec2(RM, p_, RC, q_, bt)
+            _chol_solve(fwd, bwd, s2inv, bt, 0)
             for s in range(nw):
                 e, N = _locate(xl - lags[s], h, n_el)
                 for j in range(4):
@@ -228,15 +262,12 @@ def _loop(
                         for i in range(nt):
                             cols[s, 0, i] = cols[s, 2, i]
                             cols[s, 1, i] = cols[s, 3, i]
-                        cols[s, 2] = _column(t_chol, nt, el_dofs[e, 2])
-                        cols[s, 3] = _column(t_chol, nt, el_dofs[e, 3])
+                        cols[s, 2] = _column(fwd, bwd, s2inv, el_dofs[e, 2])
+                        cols[s, 3] = _column(fwd, bwd, s2inv, el_dofs[e, 3])
                     else:
                         for j in range(4):
-                            cols[s, j] = _column(t_chol, nt, el_dofs[e, j])
+                            cols[s, j] = _column(fwd, bwd, s2inv, el_dofs[e, j])
                     cur_el[s] = e
-                for i in range(nt):
-                    g[s, i] = (Ns[s, 0] * cols[s, 0, i] + Ns[s, 1] * cols[s, 1, i]
-                               + Ns[s, 2] * cols[s, 2, i] + Ns[s, 3] * cols[s, 3, i])
         # --- vehicle predictor y* = A_v^-1 (M p + C q + f0)
         for j in range(nv):
             pv[j] = a0 * Dv[j] + a2 * Vv[j] + a3 * Av[j]
@@ -260,11 +291,16 @@ def _loop(
                     d -= Ns[s, j] * bt[el_dofs[e, j]]
             dstar[s] = d
             for r in range(nw):
+                # the track's part: N_s^T A_t^-1 N_r, from the cached columns under wheel r
                 w = H[wheel_dof[s], r]
                 if nt > 0:
                     e = cur_el[s]
                     for j in range(4):
-                        w += Ns[s, j] * g[r, el_dofs[e, j]]
+                        dof = el_dofs[e, j]
+                        gj = 0.0
+                        for k in range(4):
+                            gj += Ns[r, k] * cols[r, k, dof]
+                        w += Ns[s, j] * gj
                 W[s, r] = w
         # --- contact forces
         if contact_mode == 2:
@@ -298,12 +334,19 @@ def _loop(
                         lam[s] = 0.0
                 if np.max(np.abs(step)) <= 1e-10 * (1.0 + np.max(np.abs(lam))):
                     break
-        # --- new displacements
-        for i in range(nt):
-            acc = bt[i]
+        # --- new displacements: the track's u* plus A_t^-1 (sum_s lam_s N_s), by one solve
+        if nt > 0:
+            z[:] = 0.0
+            first = nt
             for s in range(nw):
-                acc += lam[s] * g[s, i]
-            bt[i] = acc
+                e = cur_el[s]
+                for j in range(4):
+                    dof = el_dofs[e, j]
+                    z[dof] += lam[s] * Ns[s, j]
+                    first = min(first, dof)
+            _chol_solve(fwd, bwd, s2inv, z, first)
+            for i in range(nt):
+                bt[i] += z[i]
         for i in range(nv):
             acc = ys[i]
             for s in range(nw):
