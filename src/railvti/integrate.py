@@ -126,6 +126,14 @@ def _band_matvec2(RA, x, RB, y, out):
         out[i] += acc
 
 
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _dot(a, b):
+    acc = 0.0
+    for i in range(a.shape[0]):
+        acc += a[i] * b[i]
+    return acc
+
+
 @numba.njit(cache=True)
 def _unit_factor(cb):
     """The band Cholesky factor ``cb[d, j] = L[j + d, j]`` as ``L = U S``, U unit lower:
@@ -227,7 +235,6 @@ def _loop(
     fwd, bwd, s2inv = _unit_factor(t_chol)
     RM = _full_rows(t_M)
     RC = _full_rows(t_C)
-    z = np.zeros(nt)
     n_rp = rail_dofs.shape[0]
     n_c = centre_rows.shape[0]
     n_out = P_out.shape[0]
@@ -245,14 +252,14 @@ def _loop(
 
     for n in range(n_first + 1, n_last + 1):
         xl = x_start + speed * dt * n
-        # --- track predictor u* = A_t^-1 (M p + C q - f0)
+        # --- track load b = M p + C q - f0; the free response u* = A_t^-1 b is needed only
+        # under the wheels, where it is (column of A_t^-1) . b
         if nt > 0:
             for i in range(nt):
                 p_[i] = a0 * Dt[i] + a2 * Vt[i] + a3 * At[i]
                 q_[i] = a1 * Dt[i] + a4 * Vt[i] + a5 * At[i]
                 bt[i] = -t_f0[i]
             _band_matvec2(RM, p_, RC, q_, bt)
-            _chol_solve(fwd, bwd, s2inv, bt, 0)
             for s in range(nw):
                 e, N = _locate(xl - lags[s], h, n_el)
                 for j in range(4):
@@ -286,9 +293,8 @@ def _loop(
         for s in range(nw):
             d = ys[wheel_dof[s]] - rtilde[n, s]
             if nt > 0:
-                e = cur_el[s]
                 for j in range(4):
-                    d -= Ns[s, j] * bt[el_dofs[e, j]]
+                    d -= Ns[s, j] * _dot(cols[s, j], bt)
             dstar[s] = d
             for r in range(nw):
                 # the track's part: N_s^T A_t^-1 N_r, from the cached columns under wheel r
@@ -334,19 +340,13 @@ def _loop(
                         lam[s] = 0.0
                 if np.max(np.abs(step)) <= 1e-10 * (1.0 + np.max(np.abs(lam))):
                     break
-        # --- new displacements: the track's u* plus A_t^-1 (sum_s lam_s N_s), by one solve
+        # --- new displacements: the track's by one solve of b + sum_s lam_s N_s
         if nt > 0:
-            z[:] = 0.0
-            first = nt
             for s in range(nw):
                 e = cur_el[s]
                 for j in range(4):
-                    dof = el_dofs[e, j]
-                    z[dof] += lam[s] * Ns[s, j]
-                    first = min(first, dof)
-            _chol_solve(fwd, bwd, s2inv, z, first)
-            for i in range(nt):
-                bt[i] += z[i]
+                    bt[el_dofs[e, j]] += lam[s] * Ns[s, j]
+            _chol_solve(fwd, bwd, s2inv, bt, 0)
         for i in range(nv):
             acc = ys[i]
             for s in range(nw):
