@@ -258,6 +258,35 @@ def test_process_pool_and_dask_give_the_same_table(tmp_path):
     assert (tmp_path / "cli" / "summary.csv").read_bytes() == (tmp_path / "pool" / "summary.csv").read_bytes()
 
 
+def test_lost_dask_scheduler_stops_the_sweep_with_a_message(tmp_path, monkeypatch):
+    """The scheduler going away mid-sweep: finished cases are kept, the rest are lost (not a hang)."""
+    import threading
+    import time
+
+    import railvti.results
+
+    distributed = pytest.importorskip("distributed")
+    sw = load_sweep(write_sweep(tmp_path, [{"key": "run.speed_kmh", "range": {"start": 40, "stop": 60, "num": 12}}]))
+    real = railvti.results.simulate
+    monkeypatch.setattr(railvti.results, "simulate", lambda s: (time.sleep(0.5), real(s))[1])
+    cl = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp",
+                                  dashboard_address=None)
+    client = distributed.Client(cl, timeout=3)
+    killer = threading.Timer(2.5, cl.close)
+    killer.start()
+    t0 = time.perf_counter()
+    try:
+        out = run_sweep(sw, tmp_path / "out", dask_client=client)
+    finally:
+        killer.join()
+        client.close()
+    assert time.perf_counter() - t0 < 60
+    assert "dask scheduler" in out.problem and out.lost >= 1 and out.ran >= 1 and out.ran + out.lost == 12
+    monkeypatch.setattr(railvti.results, "simulate", real)
+    again = run_sweep(sw, tmp_path / "out", workers=1)
+    assert again.ran == out.lost and again.problem == "" and len(again.rows) == 12
+
+
 SLOW_SITECUSTOMIZE = """
 import os
 if os.environ.get("RAILVTI_TEST_SLOW_CASE"):

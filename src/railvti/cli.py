@@ -599,6 +599,9 @@ def sweep(file: str | None, preset: str | None, out_dir: str, workers: int | Non
                + (f", {result.lost} lost (rerun to complete)" if result.lost else "")
                + f"; wall time {wall:.1f} s, {rate}")
     click.echo(f"summary: {result.csv_path} and {result.nc_path}")
+    if result.problem:
+        click.echo(f"error: {result.problem}; {result.lost} cases have no result: resume with: "
+                   f"railvti sweep {again} -o {out_dir}", err=True)
     if result.lost:
         sys.exit(1)
 

@@ -660,6 +660,8 @@ class SweepSummary:
         Wall time of the run.
     csv_path, nc_path : pathlib.Path
         The summary files.
+    problem : str
+        Why the sweep stopped early ("" when it did not): the dask scheduler went away.
     """
 
     rows: list[dict]
@@ -671,11 +673,15 @@ class SweepSummary:
     seconds: float
     csv_path: Path
     nc_path: Path
+    problem: str = ""
 
     @property
     def cases_per_minute(self) -> float:
         """Throughput of the cases run now (NaN if none)."""
         return self.ran / self.seconds * 60.0 if self.ran and self.seconds > 0 else math.nan
+
+
+_DASK_POLL = 2.0  # s between checks that the dask client is still connected
 
 
 def _executor_width(executor: cf.Executor, dask_client=None) -> int:
@@ -787,6 +793,7 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = 
     window = 2 * _executor_width(executor, dask_client) + 1 if todo else 0
     pending: dict[cf.Future, Case] = {}
     queue = iter(todo)
+    problem = ""
 
     def collect(fut: cf.Future, case: Case) -> None:
         nonlocal done, ran, failed, lost
@@ -817,11 +824,24 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = 
                     pending[executor.submit(run_case, case.scenario)] = case
                 except cf.BrokenExecutor:  # a worker died: what is not submitted is lost too
                     lost += 1 + sum(1 for _ in queue)
+                except Exception as exc:  # noqa: BLE001 - dask: ClosedClientError
+                    if dask_client is None or type(exc).__name__ != "ClosedClientError":
+                        raise
+                    lost += 1 + sum(1 for _ in queue)
             if not pending:
                 break
-            finished, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+            finished, _ = cf.wait(pending, timeout=_DASK_POLL if dask_client is not None else None,
+                                  return_when=cf.FIRST_COMPLETED)
+            if not finished and dask_client is not None and dask_client.status not in ("running", "connecting"):
+                # the scheduler went away: its futures never finish (and cannot be cancelled
+                # through the closed client); what has no record is lost
+                lost += len(pending) + sum(1 for _ in queue)
+                pending.clear()
+                break
             for fut in finished:
                 collect(fut, pending.pop(fut))
+        if dask_client is not None and lost and dask_client.status not in ("running", "connecting"):
+            problem = f"lost the connection to the dask scheduler (client {dask_client.status})"
     except KeyboardInterrupt:
         for fut in pending:
             fut.cancel()
@@ -843,4 +863,4 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = 
     rows, columns = write_summary(sweep, out_dir)
     failed = sum(r["status"] == "failed" for r in {row["case"]: row for row in rows}.values())
     return SweepSummary(rows, columns, ran, reused, failed, lost, time.perf_counter() - t0,
-                        out_dir / "summary.csv", out_dir / "summary.nc")
+                        out_dir / "summary.csv", out_dir / "summary.nc", problem)
