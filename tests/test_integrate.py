@@ -298,3 +298,31 @@ def test_comfort_time_domain_equals_frequency_domain(example_dict):
     assert got["iso2631_awk"] == pytest.approx(rms * abs(weighting("k", f)), rel=5e-3)
     assert got["sperling_wz"] == pytest.approx(4.42 * (rms * abs(weighting("sperling-z", f))) ** 0.3, rel=2e-3)
     assert got["en12299_nmvz"] == pytest.approx(6 * rms * abs(weighting("b-en12299", f)), rel=5e-3)
+
+
+def test_two_vehicles_far_apart_respond_alike(example_dict):
+    """A train of two equal vehicles 90 m (150 bays) apart on a smooth DSM track (8 coupled
+    contact forces). The front vehicle responds as the same vehicle alone: the rear one's
+    disturbance reaches it through the track attenuated to 1e-11 (1e-8 at 60 m). The rear
+    vehicle, whose wheels sit at the same place relative to the sleepers at every step,
+    responds alike up to the track-end effect, 50 m behind it (5e-7)."""
+    d = copy.deepcopy(example_dict)
+    d["irregularity"] = []
+    d["track"].update(length=360.0, elements_per_bay=1)
+    d["run"].update(start=160.0, end=190.0)
+    d["output"] = {"carbody_points": [12.25]}
+    single = railvti.simulate(railvti.scenario_from_dict(copy.deepcopy(d)))
+    second = copy.deepcopy(d["vehicles"][0])
+    second["offset"] = 90.0
+    d["vehicles"].append(second)
+    train = railvti.simulate(railvti.scenario_from_dict(d))
+    a = train.carbody_acceleration.sel(carbody_point=12.25).values
+    f = train.contact_force.values
+    assert a.shape[1] == 2 and f.shape[1] == 8
+    a1 = single.carbody_acceleration.sel(carbody_point=12.25).values[:, 0]
+    f1 = single.contact_force.values
+    scale = np.max(np.abs(a1))
+    assert scale > 1e-5  # the sleeper passing excites the car body
+    np.testing.assert_allclose(a[:, 0], a1, rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(f[:, :4], f1, rtol=1e-12)
+    np.testing.assert_allclose(a[:, 1], a[:, 0], rtol=0, atol=5e-6 * scale)
