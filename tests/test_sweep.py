@@ -255,6 +255,11 @@ def test_process_pool_and_dask_give_the_same_table(tmp_path):
                               "--scheduler", cl.scheduler_address], capture_output=True, text=True, timeout=120)
         assert res.returncode == 0, res.stderr
         assert "4 cases: 4 run, 0 reused, 0 failed" in res.stdout
+        # a small sweep's table is printed: a header naming the varied keys, a row per case
+        lines = res.stdout.splitlines()
+        head = next(i for i, line in enumerate(lines) if "peak acc m/s^2" in line)
+        assert lines[head].split()[:len(sw.keys)] == list(sw.keys)
+        assert [line.split()[-1] for line in lines[head + 1:head + 5]] == ["ok"] * 4
     assert (tmp_path / "cli" / "summary.csv").read_bytes() == (tmp_path / "pool" / "summary.csv").read_bytes()
 
 

@@ -598,12 +598,36 @@ def sweep(file: str | None, preset: str | None, out_dir: str, workers: int | Non
     click.echo(f"{len(sw.cases)} cases: {result.ran} run, {result.reused} reused, {result.failed} failed"
                + (f", {result.lost} lost (rerun to complete)" if result.lost else "")
                + f"; wall time {wall:.1f} s, {rate}")
+    for line in _sweep_table(sw.keys, result.rows):
+        click.echo(line)
     click.echo(f"summary: {result.csv_path} and {result.nc_path}")
     if result.problem:
         click.echo(f"error: {result.problem}; {result.lost} cases have no result: resume with: "
                    f"railvti sweep {again} -o {out_dir}", err=True)
     if result.lost:
         sys.exit(1)
+
+
+SWEEP_TABLE_MAX_ROWS = 30
+_SWEEP_TABLE_FIGURES = (("max_abs_carbody_centre_acceleration", "peak acc m/s^2"), ("sperling_wz", "W_z"),
+                        ("iso2631_awb", "a_wb m/s^2"), ("max_contact_force", "max force N"))
+
+
+def _sweep_table(keys, rows) -> list[str]:
+    """The summary as a text table (varied keys, main figures, status) for a small sweep."""
+    if not rows or len(rows) > SWEEP_TABLE_MAX_ROWS:
+        return []
+    figures = [(c, h) for c, h in _SWEEP_TABLE_FIGURES if any(r.get(c) is not None for r in rows)]
+    heads = list(keys) + [h for _, h in figures] + ["status"]
+
+    def cell(v):
+        if v is None:
+            return ""
+        return f"{v:.5g}" if isinstance(v, float) else str(v)
+
+    body = [[cell(r.get(k)) for k in keys] + [cell(r.get(c)) for c, _ in figures] + [r["status"]] for r in rows]
+    widths = [max(len(h), *(len(b[i]) for b in body)) for i, h in enumerate(heads)]
+    return ["  ".join(h.rjust(w) for h, w in zip(line, widths)) for line in [heads, *body]]
 
 
 if __name__ == "__main__":  # pragma: no cover
