@@ -5,16 +5,19 @@ The unknowns are the vehicles' DOFs ``y`` (dense, small) and the track's DOFs ``
 N, compression positive).  Each step solves the implicit Newmark equations exactly by a
 Schur complement on the contact forces:
 
-* track:   ``A_t u = b_t + sum_s lambda_s N_s``  ->  ``u = u* + sum_s lambda_s g_s``
+* track:   ``A_t u = b_t + sum_s lambda_s N_s``
 * vehicle: ``A_v y = b_v - E lambda``           ->  ``y = y* - H lambda``
 * contact: ``lambda_s = F(delta_s)``, ``delta_s = Z_ws - N_s . u - r~_s``
 
-with ``A_t = K_t + a0 M_t + a1 C_t`` factorised once (banded Cholesky),
-``A_v^-1`` formed once, ``g_s = A_t^-1 N_s`` combined from cached columns of ``A_t^-1``
-for the rail DOFs under each wheel (new columns only when a wheel enters a new element),
-so a step costs one banded solve of the track plus work on a few vectors.  The contact
-law is linear (``F = K_H delta``, a linear solve of the ``n_w x n_w`` system) or Hertz
-(``F = (delta/G)^1.5``, Newton on the contact forces).
+with ``A_t = K_t + a0 M_t + a1 C_t`` factorised once (banded Cholesky, kept as a unit-
+diagonal factor by rows) and ``A_v^-1`` formed once.  Columns ``c_j = A_t^-1 e_j`` for the
+rail DOFs under each wheel are cached (new ones only when a wheel enters a new element);
+they give the track's compliance under the wheels, ``N_s . A_t^-1 N_r``, and its free
+response there, ``N_s . u* = sum_j N_sj c_j . b_t`` (``u* = A_t^-1 b_t`` is never formed).
+Once the contact forces are known, one banded solve of ``b_t + sum_s lambda_s N_s`` gives
+``u``, so a step costs one banded solve, one band product of ``M_t`` and ``C_t`` and a
+few dot products.  The contact law is linear (``F = K_H delta``, a linear solve of the
+``n_w x n_w`` system) or Hertz (``F = (delta/G)^1.5``, Newton on the contact forces).
 
 Displacements are stepped from the static equilibrium ``U0`` (``D = U - U0``,
 ``docs/model.md`` s.6); the static state follows from the vehicle's statics: the wheel
