@@ -326,3 +326,18 @@ def test_two_vehicles_far_apart_respond_alike(example_dict):
     np.testing.assert_allclose(a[:, 0], a1, rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(f[:, :4], f1, rtol=1e-12)
     np.testing.assert_allclose(a[:, 1], a[:, 0], rtol=0, atol=5e-6 * scale)
+
+
+def test_irregularity_under_each_wheel_equals_the_profile_there():
+    from railvti.integrate import irregularity_on_steps
+    from railvti.irregularity import build_profile
+    from railvti.presets import preset_path
+
+    sc = railvti.load_scenario(preset_path("paper-flexible"))
+    n = 400
+    r = irregularity_on_steps(sc, n)
+    profile = build_profile(sc.irregularity)
+    x = sc.run.start + sc.run.speed_ms * sc.run.time_step * np.arange(n + 1)
+    assert r.shape == (n + 1, 4)
+    for s, lag in enumerate(sc.wheelset_lags):
+        np.testing.assert_allclose(r[:, s], profile(x - lag), rtol=0, atol=1e-12 * np.abs(r).max())

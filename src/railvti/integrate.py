@@ -702,13 +702,11 @@ def run(scenario: Scenario, irregularity_under_wheels: np.ndarray | None = None,
 def irregularity_on_steps(scenario: Scenario, n_steps: int) -> np.ndarray:
     """``r`` under every wheelset at every step, shape ``(n_steps + 1, n_w)`` (m)."""
     lags = np.array(scenario.wheelset_lags)
-    out = np.zeros((n_steps + 1, len(lags)))
     if not scenario.irregularity:
-        return out
+        return np.zeros((n_steps + 1, len(lags)))
     from .irregularity import build_profile
 
     profile = build_profile(scenario.irregularity)
     h = scenario.run.speed_ms * scenario.run.time_step
-    for s, lag in enumerate(lags):
-        out[:, s] = profile.on_grid(scenario.run.start - lag, h, n_steps + 1)
-    return out
+    # one call for all wheels: they share the grid spacing, so the phasor increments too
+    return profile.on_grid(scenario.run.start - lags, h, n_steps + 1).T.copy()
