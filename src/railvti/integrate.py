@@ -203,8 +203,8 @@ def _column(fwd, bwd, s2inv, dof):
 @numba.njit(cache=True)
 def _loop(
     n_first, n_last, dt, beta, gamma, x_start, speed, lags, rtilde,
-    # track
-    t_M, t_C, t_chol, t_f0, el_dofs, h, n_el,
+    # track: M and C by rows (_full_rows), the factor of A_t (_unit_factor)
+    t_RM, t_RC, fwd, bwd, s2inv, t_f0, el_dofs, h, n_el,
     # vehicle
     v_M, v_C, v_Ainv, v_f0, wheel_dof,
     # contact: mode 0 linear (kh), 1 Hertz (G), 2 prescribed forces (lam as given)
@@ -218,7 +218,7 @@ def _loop(
     out_d, out_a, out_lam, out_rail, st_D, st_V, summary, max_rail, counts,
 ):
     """Steps n_first..n_last-1 -> n_first+1..n_last; returns the failing step or -1."""
-    nt = t_M.shape[1]
+    nt = t_f0.shape[0]
     nv = v_M.shape[0]
     nw = lags.shape[0]
     a0 = 1.0 / (beta * dt * dt)
@@ -235,9 +235,6 @@ def _loop(
             H[i, s] = v_Ainv[i, wheel_dof[s]]
 
     Ns = np.zeros((nw, 4))
-    fwd, bwd, s2inv = _unit_factor(t_chol)
-    RM = _full_rows(t_M)
-    RC = _full_rows(t_C)
     n_rp = rail_dofs.shape[0]
     n_c = centre_rows.shape[0]
     n_out = P_out.shape[0]
@@ -262,7 +259,7 @@ def _loop(
                 p_[i] = a0 * Dt[i] + a2 * Vt[i] + a3 * At[i]
                 q_[i] = a1 * Dt[i] + a4 * Vt[i] + a5 * At[i]
                 bt[i] = -t_f0[i]
-            _band_matvec2(RM, p_, RC, q_, bt)
+            _band_matvec2(t_RM, p_, t_RC, q_, bt)
             for s in range(nw):
                 e, N = _locate(xl - lags[s], h, n_el)
                 for j in range(4):
@@ -632,7 +629,8 @@ def run(scenario: Scenario, irregularity_under_wheels: np.ndarray | None = None,
         summary = np.array([0.0, -np.inf, np.inf])
         max_rail = np.full(len(rail_pts), -np.inf)
     counts = np.zeros(2, dtype=np.int64)
-    args_before = (dt, beta, gamma, r.start, v, lags, rtilde, t_M, t_C, t_chol, f0, el_dofs, h, n_el,
+    track_args = (_full_rows(t_M), _full_rows(t_C), *_unit_factor(t_chol))
+    args_before = (dt, beta, gamma, r.start, v, lags, rtilde, *track_args, f0, el_dofs, h, n_el,
                    train.M, train.C, v_Ainv, v_f0, train.wheel_dof.astype(np.int64), contact_mode, kh, G, delta0,
                    every, P_out, y0_out, rail_dofs, rail_N, u0_rail, centre_rows, n_settle, max_displacement,
                    *state, out_d, out_a, out_lam, out_rail, st_D, st_V, summary, max_rail, counts)
