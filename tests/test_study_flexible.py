@@ -14,6 +14,7 @@ import pytest
 from railvti import load_scenario, scenario_from_dict, simulate
 from railvti.presets import preset_path, sweep_preset_names
 from railvti.results import after_settle, rms_after_settle
+from railvti.tuning import refine_minimum
 from railvti.vehicle import build_vehicle
 
 EXAMPLES = Path(__file__).parent.parent / "examples"
@@ -97,10 +98,9 @@ def test_sleeper_passing_resonance(preset):
     for f in factors:
         ds = after_settle(simulate(smooth.with_key(EI_KEY, f * ei)))
         amplitude.append(np.std(ds.modal_coordinate.isel(vehicle=0, mode=0).values))
-    i = int(np.argmax(amplitude))
+    peak, _, i = refine_minimum(factors, -np.log(amplitude))  # parabola through the top three
     assert 0 < i < len(factors) - 1, amplitude
-    c2, c1, _ = np.polyfit(factors[i - 1:i + 2], np.log(amplitude[i - 1:i + 2]), 2)
-    assert -c1 / (2 * c2) == pytest.approx(expected, rel=0.004)  # uncorrected: 1.4 % lower
+    assert peak == pytest.approx(expected, rel=0.004)  # uncorrected: 1.4 % lower
     assert amplitude[i] > 1.5 * max(amplitude[0], amplitude[-1])
 
 

@@ -413,7 +413,7 @@ def _build_sweep(data: dict, source: str, base_dir: str | Path | None) -> Sweep:
         if n_bad > _MAX_CASE_ERRORS:
             bad_cases.append(("", f"... {n_bad} invalid cases in all (the first {_MAX_CASE_ERRORS} shown)"))
         raise SweepError(source, bad_cases)
-    return Sweep(source, base, combine, keys, tuple(cases), name=name if isinstance(name, str) else "")
+    return Sweep(source, base, combine, keys, tuple(cases), name=name)
 
 
 def load_sweep(path: str | Path) -> Sweep:
