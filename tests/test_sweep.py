@@ -277,7 +277,13 @@ def test_lost_dask_scheduler_stops_the_sweep_with_a_message(tmp_path, monkeypatc
     cl = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp",
                                   dashboard_address=None)
     client = distributed.Client(cl, timeout=3)
-    killer = threading.Timer(2.5, cl.close)
+    def close_after_the_first_case():  # not a fixed delay: the first run may compile first
+        deadline = time.perf_counter() + 120
+        while not list((tmp_path / "out" / "cases").glob("*.json")) and time.perf_counter() < deadline:
+            time.sleep(0.05)
+        cl.close()
+
+    killer = threading.Thread(target=close_after_the_first_case)
     killer.start()
     t0 = time.perf_counter()
     try:
