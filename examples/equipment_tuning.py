@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import tomllib
 from pathlib import Path
 
 import matplotlib
@@ -47,14 +46,9 @@ LINE_ZETAS = (0.05, 0.1, 0.2, 0.5)  # the zeta_e of the line plots (those on the
 REFERENCE_LEVELS = (("rigid mount", "C3"), ("no equipment", "0.3"), ("rigid car body, rigid mount", "C2"))
 
 
-def plain(scenario) -> dict:
-    """A scenario as TOML data (lists, not tuples), to build sweeps from."""
-    return tomllib.loads(scenario.to_toml())
-
-
 def quick_sweep(sweep, f1: float) -> tuple:
     """6 grid points on a shorter (5.2 s after a 30 m settle), coarser (dt = 4 ms) run."""
-    base = plain(sweep.base)
+    base = sweep.base.to_dict()
     v = sweep.base.run.speed_ms
     base["run"].update(time_step=0.004, end=round(base["run"]["start"] + 30.0 + 5.2 * v, 1))
     base["output"].update(settle=30.0, every=1)
@@ -66,7 +60,7 @@ def quick_sweep(sweep, f1: float) -> tuple:
 
 def reference_sweep(base_scenario, dva) -> tuple:
     """The reference cases as one zip sweep on the study's base: (sweep, a label per case)."""
-    base = plain(base_scenario)
+    base = base_scenario.to_dict()
     item = base["vehicles"][0]["equipment"][0]
     rigid = {"mass": item["mass"], "position": item["position"]}
     modes = base["vehicles"][0]["flexible_modes"]

@@ -16,7 +16,6 @@ import math
 import re
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -47,7 +46,7 @@ RAMP, DECAY, PERIODS = 4.0, 20.0, 2  # s of ramp, s of decay (bounce: e-fold 2.8
 @pytest.fixture(scope="module")
 def base():
     """The study's preset on a rigid track with 4 modes and the periodic profile."""
-    d = tomllib.loads(railvti.load_scenario(PRESETS / "paper-equipment.toml").to_toml())
+    d = railvti.load_scenario(PRESETS / "paper-equipment.toml").to_dict()
     dt = PERIOD / STEPS_PER_PERIOD
     n_steps = STEPS_PER_PERIOD * (round((RAMP + DECAY) / PERIOD) + PERIODS)
     d["vehicles"][0]["flexible_modes"] = 4
