@@ -1,0 +1,68 @@
+"""The stepping kernel against result files recorded before it was split into parts.
+
+``tests/fixtures/kernel/record.py`` ran the cases of ``tests/fixtures/kernel/cases.py`` on
+main at commit 167885d (the single 387-line loop) and wrote their results; a refactor of
+the kernel changes no physics, so every variable and every numeric summary must agree to
+1e-12 of its own largest magnitude (NaN where the recording has NaN).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import railvti
+from railvti.integrate import run
+
+FIXTURES = Path(__file__).parent / "fixtures" / "kernel"
+sys.path.insert(0, str(FIXTURES))
+
+from cases import CASES, moving_forces_case, state_case  # noqa: E402
+from record import raw_arrays  # noqa: E402
+
+RTOL = 1e-12
+#: attributes that record when and by what a file was written, not what the run computed
+PROVENANCE = {"railvti_version", "date_created", "scenario", "source", "history", "title"}
+
+
+def assert_same(name: str, got, ref) -> None:
+    got, ref = np.asarray(got, dtype=float), np.asarray(ref, dtype=float)
+    assert got.shape == ref.shape, f"{name}: shape {got.shape}, recorded {ref.shape}"
+    scale = np.nanmax(np.abs(ref)) if np.isfinite(ref).any() else 0.0
+    np.testing.assert_allclose(got, ref, rtol=RTOL, atol=RTOL * scale, err_msg=name)
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_simulate_gives_the_recorded_result(case):
+    ds = railvti.simulate(railvti.scenario_from_dict(CASES[case](), source=case))
+    with xr.open_dataset(FIXTURES / f"{case}.nc", engine="h5netcdf") as ref:
+        ref = ref.load()
+    assert set(ds.data_vars) == set(ref.data_vars)
+    for name in ref.data_vars:
+        assert_same(name, ds[name].values, ref[name].values)
+    for name in ref.coords:
+        assert_same(name, ds[name].values, ref[name].values)
+    numeric = {k for k, v in ref.attrs.items() if k not in PROVENANCE and not isinstance(v, str)}
+    assert numeric and numeric <= set(ds.attrs)
+    for key in numeric:
+        assert_same(key, np.ravel(ds.attrs[key]), np.ravel(ref.attrs[key]))
+    for key in ref.attrs.keys() - PROVENANCE - numeric:
+        assert ds.attrs[key] == ref.attrs[key], key
+
+
+@pytest.mark.parametrize("case", ["moving-forces", "state"])
+def test_run_gives_the_recorded_arrays(case):
+    if case == "moving-forces":
+        d, forces = moving_forces_case()
+        raw = run(railvti.scenario_from_dict(d, source=case), moving_forces=forces)
+    else:
+        raw = run(railvti.scenario_from_dict(state_case(), source=case), keep_state=True)
+    got = raw_arrays(raw)
+    with np.load(FIXTURES / f"{case}.npz") as ref:
+        assert set(got) == set(ref.files)
+        for name in ref.files:
+            assert_same(name, got[name], ref[name])
