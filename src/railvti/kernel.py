@@ -1,0 +1,977 @@
+"""The compiled stepping kernel: Newmark steps of the coupled vehicle–track system, in parts.
+
+The driver (``railvti.integrate.newmark``) hands the loop (:func:`steps`) a few **bundles**,
+named tuples of arrays and numbers that numba types as a whole, and the loop calls one
+small compiled **part** per concern, step after step:
+
+======================  ===============================================  =========================
+bundle                  holds                                            parts
+======================  ===============================================  =========================
+:class:`Scheme`         Newmark's constants, the train's motion          every part that steps
+:class:`Stretch`        the modelled track: M, C by rows, the factor of  :func:`track_load`,
+                        ``A_t``, the first DOF of each rail node         :func:`solve_track`
+:class:`Window`         where the stretch stands (``k0``), its bays,     :func:`shift_window`
+                        where the loop must stop
+:class:`Motion`         D, V, A of the track or the vehicles and the     :func:`newmark_predictor`,
+                        step's load vectors                              :func:`newmark_update`
+:class:`Columns`        columns of ``A_t^-1`` under the wheels           :func:`wheels_on_stretch`
+:class:`Vehicles`       the train's M, C, ``A_v^-1``, its wheels' DOFs   :func:`vehicle_load`
+:class:`Wheels`         where each wheel is on the stretch               :func:`wheels_on_stretch`
+:class:`Contact`        the contact law and forces, the compliance       :func:`contact_compliance`,
+                        between the wheels                               :func:`solve_contacts`
+:class:`Newton`         the small systems of one step's contact solve    :func:`solve_small`
+:class:`Supports`       the unilateral supports (voids) and their state  :func:`supports_on_stretch`,
+                                                                         :func:`support_terms`
+:class:`Summary`        summaries and counters over the run              :func:`record_summary`
+:class:`Kept`,          a chunk's kept steps and comfort record; rail    :func:`record` and one
+:class:`RailPoints`,    points; bridge points; followed sleepers and     part per recorder
+:class:`BridgePoints`,  the envelope; the full state
+:class:`SleeperSet`,
+:class:`StateRecord`
+======================  ===============================================  =========================
+
+The loop is only the sequence of the parts; every part changes its bundles' arrays in
+place and none allocates.  A bundle that a run does not need (no voids, no followed
+sleepers, no bridge points, no kept state) is passed as ``None``: numba prunes the
+branches that use it, so a run compiles only the parts it uses.  A new output is a
+recorder bundle and a part called from :func:`record`; a new kind of unilateral support is
+a field of :class:`Supports` and its law in :func:`support_row` and :func:`count_closed`;
+neither touches the loop's signature (``docs/architecture.md``).
+
+Compiling: the parts are compiled without NRT (they allocate nothing) and without Python
+wrappers (only the loop is called from Python), with numpy's
+error model (a division by zero gives inf, which the runaway check catches); these choices
+and passing each part only the small bundles it reads keep the first run's compilation
+short.  All compiled code of the kernel lives in this one module on purpose: numba's cache
+(``cache=True``) notices changes to a function's own file only, so a part kept in another
+module could leave a stale compiled loop behind after an edit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numba
+import numpy as np
+
+__all__ = ["Scheme", "Stretch", "Window", "Motion", "Columns", "Vehicles", "Wheels", "Contact", "Newton", "Supports",
+           "Summary", "Kept", "RailPoints", "BridgePoints", "SleeperSet", "StateRecord", "Track", "Train",
+           "ContactSolve", "Recorders", "steps", "full_rows", "unit_factor", "MAX_CONTACT_ITER", "TRACK_CHECK"]
+
+# --------------------------------------------------------------------------- bundles
+
+#: Newmark constants (``a0 .. a5`` of the predictor and the update) and the train's motion
+#: ``x = x_start + speed t + accel t^2 / 2``; ``max_disp`` is the runaway bound (m).
+Scheme = namedtuple("Scheme", "dt gamma a0 a1 a2 a3 a4 a5 x_start speed accel max_disp")
+#: The modelled track: M and C by rows (:func:`full_rows`), the factor of ``A_t``
+#: (:func:`unit_factor`), the first DOF of each rail node, element length (m) and count.
+Stretch = namedtuple("Stretch", "RM RC fwd bwd s2inv node_dof h n_el")
+#: Where the stretch stands: its first bay ``k0[0]`` (changed in place), elements per bay,
+#: its bays and the line's, bay length and front margin (m), the first bay at which the loop
+#: stops (its matrices change there), sleepers whose supports act, DOFs per bay.
+Window = namedtuple("Window", "k0 epb n_bays line_bays ls front_margin k_stop n_support_sl dpb")
+#: Displacement, velocity, acceleration and the step's work vectors: ``p``, ``q`` the M and
+#: C loads, ``b`` the right-hand side, ``x`` the new displacement (the track's ``x`` is ``b``).
+Motion = namedtuple("Motion", "D V A p q b x")
+#: Columns of ``A_t^-1`` under each wheel: ``ring[s, slot, c]`` for DOF ``c`` (u, theta) of the
+#: node ``tag[s, slot]`` (-1 empty), and each column's ``span`` (entries outside it are below
+#: ``COLUMN_TOL`` of its largest).
+Columns = namedtuple("Columns", "ring span tag")
+#: The train: M, C, ``A_v^-1``, ``f0`` (removes the static contact forces), each wheelset's DOF
+#: and ``H = A_v^-1 E``.
+Vehicles = namedtuple("Vehicles", "M C Ainv f0 wheel_dof H")
+#: Each wheelset's distance behind the leading one (m), and this step's Hermite vector,
+#: element and ring slots on the stretch.
+Wheels = namedtuple("Wheels", "lags Ns el slot")
+#: The contact law (mode 0 linear ``kh``, 1 Hertz ``G``, 2 prescribed), static compression, the
+#: contact forces ``lam`` (state), and this step's compliance ``W`` and free compression ``dstar``.
+Contact = namedtuple("Contact", "mode kh G delta0 lam W dstar")
+#: Work of the contact solve: Newton's ``J``, ``R`` and ``step``, the elimination's ``work``.
+Newton = namedtuple("Newton", "J R step work")
+#: The line's unilateral supports (voids under sleepers): sleeper, gap, ballast k and c, the
+#: self-weight ``dg`` and correction ``mug``; state: the column ``g = A_t^-1 (e_w - e_b)``, its
+#: ``span`` and the window position it is valid for (``tag``, -1 none), ``status`` (0 open, 1
+#: closed, 2 at its gap), correction ``mu``, ``inside`` the window, steps ``closed``; this
+#: step's: the supports on the stretch (``act``, their sleeper DOF ``wdof``, ``na[0]`` of
+#: them), their couplings ``X`` (wheels) and ``Y`` (each other), free compression ``dva`` and
+#: rate ``hva``, and each one's status changes ``flips``.
+Supports = namedtuple("Supports", "sl gap k c dg mug g span tag status mu inside closed act wdof na X Y dva hva "
+                                  "flips")
+#: Summaries over every step from ``n_settle``: ``values`` (largest car body centre
+#: acceleration, largest and smallest contact force), the centres' rows of ``P``, ``counts``
+#: (tension steps, loss steps, columns computed, most contact iterations, unconverged
+#: steps, refactorisations) and each wheel's steps out of contact.
+Summary = namedtuple("Summary", "n_settle values centre_rows counts wheel_loss")
+#: One chunk's kept steps (step n with ``n % every == 0`` goes to row ``n // every -
+#: k_first``): vehicle outputs ``P y`` (+ ``y0``: displacements ``d``, accelerations ``a``),
+#: contact forces; and the car body acceleration at ``comfort_rows`` of every step.
+Kept = namedtuple("Kept", "every k_first P y0 d a lam comfort_rows comfort")
+#: Rail points: the line's element, Hermite vector, ``u_g``, the deck each is on (first and
+#: last element, -1 none), the largest displacement after settle (state), the chunk's rows.
+RailPoints = namedtuple("RailPoints", "elem N ug deck peak out")
+#: Bridge points: the line's element, Hermite vector, the deck DOFs' offsets from ``u`` at the
+#: element's nodes, the deck's support nodes, ``u_g``; the largest displacement and
+#: acceleration after settle (state); the chunk's rows of both.
+BridgePoints = namedtuple("BridgePoints", "elem N off deck ug peak out_d out_a")
+#: Followed sleepers (the envelope's first, consecutive, then the kept ones): line sleeper,
+#: ``u_g`` (rail, sleeper, ballast), k/c of pad, ballast, subgrade, index into
+#: :class:`Supports` or -1; the envelope's size, first rail node and ``u_g`` at its nodes; which
+#: are kept; the envelopes (state), one sleeper's forces (work) and the chunk's kept rows.
+SleeperSet = namedtuple("SleeperSet", "sl static par void n_env env_node0 env_rail_static kept env_rail env_force "
+                                      "forces out")
+#: The full state (track on the stretch, then vehicles) at the chunk's kept steps.
+StateRecord = namedtuple("StateRecord", "D V")
+#: The loop's groups of bundles.
+Track = namedtuple("Track", "stretch window motion columns")
+Train = namedtuple("Train", "vehicles motion wheels")
+ContactSolve = namedtuple("ContactSolve", "contact newton")
+Recorders = namedtuple("Recorders", "summary kept rail")
+
+#: A cached column's entries below this fraction of its largest are left out of its dot
+#: products (they change a product by less than this times the track's DOF count, relative).
+COLUMN_TOL = 1e-18
+#: Iterations of the contact solve (Newton on the wheels, active set on the supports) before
+#: a step counts as not converged; and the status changes of one void within a step after
+#: which it is held at its gap (its force then lies between the open and the closed law's).
+MAX_CONTACT_ITER = 60
+VOID_FLIPS = 3
+#: Iterations of Newton on Hertz contacts alone.
+HERTZ_ITER = 50
+#: Steps between the runaway checks of the track's displacements (the vehicles' every step).
+TRACK_CHECK = 16
+
+#: How the parts are compiled (the module docstring says why).
+_PART = dict(cache=True, _nrt=False, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
+_VECTOR_PART = dict(_PART, fastmath=True)
+
+
+# --------------------------------------------------------------------------- band algebra
+
+
+def full_rows(ab: np.ndarray) -> np.ndarray:
+    """A symmetric matrix in lower band form ``ab[d, j] = A[j + d, j]`` by rows:
+    ``R[i, bw + d] = A[i, i + d]`` for ``-bw <= d <= bw`` (zero outside the matrix)."""
+    bw = ab.shape[0] - 1
+    n = ab.shape[1]
+    R = np.zeros((n, 2 * bw + 1))
+    for d in range(bw + 1):
+        m = max(n - d, 0)
+        R[:m, bw + d] = ab[d, :m]
+        R[d:d + m, bw - d] = ab[d, :m]
+    return R
+
+
+def unit_factor(cb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The band Cholesky factor ``cb[d, j] = L[j + d, j]`` as ``L = U S``, U unit lower:
+    ``fwd[i, d] = U[i, i - d]``, ``bwd[i, d] = U[i + d, i]`` (d = 1..bw) and ``s2inv = 1/S^2``."""
+    bw = cb.shape[0] - 1
+    n = cb.shape[1]
+    fwd = np.zeros((n, bw + 1))
+    bwd = np.zeros((n, bw + 1))
+    s2inv = 1.0 / (cb[0] * cb[0])
+    for d in range(1, bw + 1):
+        m = max(n - d, 0)
+        u = cb[d, :m] / cb[0, :m]
+        bwd[:m, d] = u
+        fwd[d:d + m, d] = u
+    return fwd, bwd, s2inv
+
+
+# fastmath in full (not only reassociation) lets LLVM vectorise the row sums: 2.7x faster
+# on the 814-DOF window.  The loop's inputs are finite: a run that is not stops at once.
+@numba.njit(**_VECTOR_PART)
+def band_matvec2(RA, x, RB, y, out):
+    """out += A x + B y, A and B by rows (:func:`full_rows`, one bandwidth)."""
+    bw = (RA.shape[1] - 1) // 2
+    n = x.shape[0]
+    for i in range(n):
+        acc = 0.0
+        if bw <= i < n - bw:
+            for k in range(2 * bw + 1):
+                acc += RA[i, k] * x[i + k - bw] + RB[i, k] * y[i + k - bw]
+        else:
+            lo = bw - i if bw - i > 0 else 0
+            hi = n - i + bw if n - i + bw < 2 * bw + 1 else 2 * bw + 1
+            for k in range(lo, hi):
+                acc += RA[i, k] * x[i + k - bw] + RB[i, k] * y[i + k - bw]
+        out[i] += acc
+
+
+@numba.njit(**_PART)
+def chol_solve(fwd, bwd, s2inv, b, first):
+    """Solve ``U S^2 U^T x = b`` in place (:func:`unit_factor`); ``b[:first]`` must be zero.
+
+    With a unit diagonal neither substitution divides; the forward one starts at ``first``."""
+    bw = fwd.shape[1] - 1
+    n = b.shape[0]
+    for i in range(first, n):
+        s = b[i]
+        for d in range(bw if bw < i - first else i - first, 0, -1):
+            s -= fwd[i, d] * b[i - d]
+        b[i] = s
+    for i in range(n - 1, -1, -1):
+        s = b[i] * s2inv[i]
+        for d in range(bw if bw < n - 1 - i else n - 1 - i, 0, -1):
+            s -= bwd[i, d] * b[i + d]
+        b[i] = s
+
+
+@numba.njit(**dict(_PART, fastmath={"reassoc", "contract"}))
+def dot_range(a, b, lo, hi):
+    acc = 0.0
+    for i in range(lo, hi):
+        acc += a[i] * b[i]
+    return acc
+
+
+@numba.njit(**_PART)
+def inverse_column(st, col, span, dof, other):
+    """``col = A_t^-1 (e_dof - e_other)`` (``other < 0``: ``A_t^-1 e_dof``) in place, and into
+    ``span`` the range ``[lo, hi)`` outside which its entries are below ``COLUMN_TOL`` of its
+    largest."""
+    n = col.shape[0]
+    for i in range(n):
+        col[i] = 0.0
+    col[dof] = 1.0
+    if other >= 0:
+        col[other] = -1.0
+    chol_solve(st.fwd, st.bwd, st.s2inv, col, dof)
+    big = 0.0
+    for i in range(n):
+        if abs(col[i]) > big:
+            big = abs(col[i])
+    tol = COLUMN_TOL * big
+    lo = 0
+    while lo < n and abs(col[lo]) <= tol:
+        lo += 1
+    hi = n
+    while hi > lo and abs(col[hi - 1]) <= tol:
+        hi -= 1
+    span[0] = lo
+    span[1] = hi
+
+
+@numba.njit(**_PART)
+def solve_small(A, b, n, work, x):
+    """``x = A^-1 b`` for the ``n`` first contact unknowns: Gaussian elimination with partial
+    pivoting in ``work`` (its first n rows and n + 1 columns), no allocation."""
+    for i in range(n):
+        for j in range(n):
+            work[i, j] = A[i, j]
+        work[i, n] = b[i]
+    for k in range(n):
+        piv = k
+        for i in range(k + 1, n):
+            if abs(work[i, k]) > abs(work[piv, k]):
+                piv = i
+        if piv != k:
+            for j in range(k, n + 1):
+                work[k, j], work[piv, j] = work[piv, j], work[k, j]
+        for i in range(k + 1, n):
+            f = work[i, k] / work[k, k]
+            for j in range(k + 1, n + 1):
+                work[i, j] -= f * work[k, j]
+    for i in range(n - 1, -1, -1):
+        acc = work[i, n]
+        for j in range(i + 1, n):
+            acc -= work[i, j] * x[j]
+        x[i] = acc / work[i, i]
+
+
+# --------------------------------------------------------------------------- Newmark
+
+
+# The element-wise Newmark loops run with fastmath (vectorised); they decide nothing, and a
+# state that is no longer finite is caught by within(), compiled without it.
+@numba.njit(**_VECTOR_PART)
+def newmark_predictor(sch, m):
+    """``p = a0 D + a2 V + a3 A`` and ``q = a1 D + a4 V + a5 A`` (the M and C loads of a step)."""
+    a0, a1, a2, a3, a4, a5 = sch.a0, sch.a1, sch.a2, sch.a3, sch.a4, sch.a5
+    D, V, A, p, q = m.D, m.V, m.A, m.p, m.q
+    for i in range(D.shape[0]):
+        p[i] = a0 * D[i] + a2 * V[i] + a3 * A[i]
+        q[i] = a1 * D[i] + a4 * V[i] + a5 * A[i]
+
+
+@numba.njit(**_VECTOR_PART)
+def newmark_update(sch, m):
+    """The Newmark update to the new displacement ``m.x``: acceleration, velocity, displacement."""
+    dt, gamma, a0, a2, a3 = sch.dt, sch.gamma, sch.a0, sch.a2, sch.a3
+    D, V, A, x = m.D, m.V, m.A, m.x
+    for i in range(D.shape[0]):
+        a_new = a0 * (x[i] - D[i]) - a2 * V[i] - a3 * A[i]
+        V[i] += dt * ((1.0 - gamma) * A[i] + gamma * a_new)
+        A[i] = a_new
+        D[i] = x[i]
+
+
+@numba.njit(**_PART)
+def within(D, limit):
+    """True when every entry is finite and at most ``limit`` in magnitude."""
+    for i in range(D.shape[0]):
+        if not abs(D[i]) <= limit:  # also False for NaN
+            return False
+    return True
+
+
+# --------------------------------------------------------------------------- the track
+
+
+@numba.njit(**_PART)
+def shift_window(win, tm, xl):
+    """Move the window ahead in whole bays to hold the leading wheelset at ``xl`` (m): the
+    state is relabelled, the entering bays at rest.  True when it has reached ``k_stop`` (its
+    matrices change there: the loop must stop)."""
+    nt = tm.D.shape[0]
+    kn = math.ceil((xl + win.front_margin) / win.ls - 1e-9) - win.n_bays
+    if kn > win.line_bays - win.n_bays:
+        kn = win.line_bays - win.n_bays
+    if kn <= win.k0[0]:
+        return False
+    d = (kn - win.k0[0]) * win.dpb
+    if d > nt:
+        d = nt
+    D, V, A = tm.D, tm.V, tm.A
+    for i in range(nt - d):
+        D[i] = D[i + d]
+        V[i] = V[i + d]
+        A[i] = A[i + d]
+    for i in range(nt - d, nt):
+        D[i] = 0.0
+        V[i] = 0.0
+        A[i] = 0.0
+    win.k0[0] = kn
+    return kn >= win.k_stop
+
+
+@numba.njit(**_PART)
+def track_load(sch, st, tm):
+    """``b = M p + C q``: the track's load of the step before the contact forces.  Its free
+    response ``A_t^-1 b`` is needed only under the wheels and the supports, where it is
+    (column of ``A_t^-1``) . b."""
+    newmark_predictor(sch, tm)
+    b = tm.b
+    for i in range(b.shape[0]):
+        b[i] = 0.0
+    band_matvec2(st.RM, tm.p, st.RC, tm.q, b)
+
+
+@numba.njit(**_PART)
+def locate(x, h, n_el, N):
+    """The element holding ``x`` (clamped to the stretch) and its Hermite vector, into ``N``."""
+    e = math.floor(x / h)
+    if e < 0:
+        e = 0
+    if e > n_el - 1:
+        e = n_el - 1
+    t = (x - e * h) / h
+    N[0] = 1.0 - 3.0 * t * t + 2.0 * t * t * t
+    N[1] = h * (t - 2.0 * t * t + t * t * t)
+    N[2] = 3.0 * t * t - 2.0 * t * t * t
+    N[3] = h * (-t * t + t * t * t)
+    return e
+
+
+@numba.njit(**_PART)
+def wheels_on_stretch(xl, st, win, wh, cols, counts):
+    """Each wheel's element and Hermite vector on the stretch, and the columns of ``A_t^-1``
+    at the element's nodes (computed where the ring does not hold them yet)."""
+    xw0 = win.k0[0] * win.ls
+    R = cols.tag.shape[1]
+    for s in range(wh.lags.shape[0]):
+        e = locate(xl - wh.lags[s] - xw0, st.h, st.n_el, wh.Ns[s])
+        wh.el[s] = e
+        for m in range(2):
+            node = e + m
+            sl = node % R
+            if cols.tag[s, sl] != node:
+                counts[2] += 2
+                for c in range(2):
+                    inverse_column(st, cols.ring[s, sl, c], cols.span[s, sl, c], st.node_dof[node] + c, -1)
+                cols.tag[s, sl] = node
+            wh.slot[s, m] = sl
+
+
+@numba.njit(**_PART)
+def solve_track(st, tm, wh, con, sup):
+    """The new track displacement: one banded solve of ``b + sum_s lam_s N_s + sum_a mu_a (e_w - e_b)``."""
+    b = tm.b
+    for s in range(con.lam.shape[0]):
+        for j in range(4):
+            b[st.node_dof[wh.el[s] + j // 2] + j % 2] += con.lam[s] * wh.Ns[s, j]
+    if sup is not None:
+        for a in range(sup.na[0]):
+            b[sup.wdof[a]] += sup.mu[sup.act[a]]
+            b[sup.wdof[a] + 1] -= sup.mu[sup.act[a]]
+    chol_solve(st.fwd, st.bwd, st.s2inv, b, np.int64(0))  # not a literal: one compiled solve
+
+
+# --------------------------------------------------------------------------- the vehicles
+
+
+@numba.njit(**_PART)
+def vehicle_load(sch, veh, vm):
+    """The vehicles' free response ``x = A_v^-1 (M p + C q + f0)`` (before the contact forces)."""
+    newmark_predictor(sch, vm)
+    nv = vm.D.shape[0]
+    for i in range(nv):
+        acc = veh.f0[i]
+        for j in range(nv):
+            acc += veh.M[i, j] * vm.p[j] + veh.C[i, j] * vm.q[j]
+        vm.b[i] = acc
+    for i in range(nv):
+        acc = 0.0
+        for j in range(nv):
+            acc += veh.Ainv[i, j] * vm.b[j]
+        vm.x[i] = acc
+
+
+@numba.njit(**_PART)
+def vehicle_response(veh, vm, con):
+    """``x -= H lam``: the vehicles' new displacement under the contact forces."""
+    for i in range(vm.x.shape[0]):
+        acc = vm.x[i]
+        for s in range(con.lam.shape[0]):
+            acc -= veh.H[i, s] * con.lam[s]
+        vm.x[i] = acc
+
+
+# --------------------------------------------------------------------------- the contact
+
+
+@numba.njit(**_PART)
+def contact_compliance(r_step, veh, vm, st, tm, wh, cols, con, on_track):
+    """The free compression ``dstar`` of each wheel (``r_step``: r~ under each wheel this
+    step) and the compliance ``W`` between wheels: the vehicles' ``H`` and the track's
+    ``N_s^T A_t^-1 N_r``, from the cached columns under wheel r."""
+    nw = con.lam.shape[0]
+    ring, span, Ns, slot = cols.ring, cols.span, wh.Ns, wh.slot
+    for s in range(nw):
+        d = vm.x[veh.wheel_dof[s]] - r_step[s]
+        if on_track:
+            for j in range(4):
+                sl, c = slot[s, j // 2], j % 2
+                d -= Ns[s, j] * dot_range(ring[s, sl, c], tm.b, span[s, sl, c, 0], span[s, sl, c, 1])
+        con.dstar[s] = d
+        for r in range(nw):
+            w = veh.H[veh.wheel_dof[s], r]
+            if on_track:
+                for j in range(4):
+                    dof = st.node_dof[wh.el[s] + j // 2] + j % 2
+                    gj = 0.0
+                    for k in range(4):
+                        gj += Ns[r, k] * ring[r, slot[r, k // 2], k % 2, dof]
+                    w += Ns[s, j] * gj
+            con.W[s, r] = w
+
+
+@numba.njit(**_PART)
+def hertz(dl, G):
+    """Hertz force ``(delta/G)^1.5`` and its slope for a compression ``dl`` (0 when open)."""
+    if dl > 0.0:
+        return (dl / G) ** 1.5, 1.5 * math.sqrt(dl) / G ** 1.5
+    return 0.0, 0.0
+
+
+@numba.njit(**_PART)
+def solve_contacts(a1, con, nt_, sup, counts):
+    """The contact forces of the step (and the supports' corrections where any act)."""
+    if con.mode == 2:
+        return  # prescribed (moving) forces: lam stays as given
+    if sup is not None:
+        if sup.na[0] > 0:
+            its = contacts_with_supports(a1, con, nt_, sup)
+            if its > counts[3]:
+                counts[3] = its
+            if its > MAX_CONTACT_ITER:
+                counts[4] += 1
+            return
+    nw = con.lam.shape[0]
+    if con.mode == 0:
+        for s in range(nw):
+            con.W[s, s] += 1.0 / con.kh[s]
+            nt_.R[s] = con.dstar[s] + con.delta0[s]
+        solve_small(con.W, nt_.R, nw, nt_.work, con.lam)
+    else:
+        its = hertz_contacts(con, nt_)
+        if its > counts[3]:
+            counts[3] = its
+
+
+@numba.njit(**_PART)
+def hertz_contacts(con, nt_):
+    """Newton on the Hertz contacts alone; the iterations taken, 0 if it did not converge."""
+    nw = con.lam.shape[0]
+    lam, step, J, R_ = con.lam, nt_.step, nt_.J, nt_.R
+    for it in range(HERTZ_ITER):
+        for s in range(nw):
+            dl = con.dstar[s] + con.delta0[s]
+            for r in range(nw):
+                dl -= con.W[s, r] * lam[r]
+            f, kt = hertz(dl, con.G)
+            R_[s] = lam[s] - f
+            for r in range(nw):
+                J[s, r] = kt * con.W[s, r] + (1.0 if r == s else 0.0)
+        solve_small(J, R_, nw, nt_.work, step)
+        for s in range(nw):
+            lam[s] -= step[s]
+        for s in range(nw):
+            if lam[s] < 0.0:  # a contact force is never tensile in the Hertz law
+                lam[s] = 0.0
+        big = 0.0
+        size = 0.0
+        for s in range(nw):
+            if abs(step[s]) > big:
+                big = abs(step[s])
+            if abs(lam[s]) > size:
+                size = abs(lam[s])
+        if big <= 1e-10 * (1.0 + size):
+            return it + 1
+    return 0
+
+
+# --------------------------------------------------------------------------- unilateral supports
+
+
+@numba.njit(**_PART)
+def supports_on_stretch(st, win, sup, counts):
+    """Gather the supports on the stretch this step into ``act``/``wdof`` (``na[0]`` of them);
+    their columns of ``A_t^-1`` are computed once per window position, and a support that
+    enters the window does so at rest, in its self-weight state."""
+    na = 0
+    k0 = win.k0[0]
+    for v in range(sup.sl.shape[0]):
+        j = sup.sl[v] - k0
+        if j < 0 or j >= win.n_support_sl:
+            sup.inside[v] = 0
+            continue
+        wd = st.node_dof[j * win.epb] + 2
+        if sup.tag[v] != k0:
+            counts[2] += 1
+            inverse_column(st, sup.g[v], sup.span[v], wd, wd + 1)
+            sup.tag[v] = k0
+        if sup.inside[v] == 0:
+            sup.inside[v] = 1
+            sup.mu[v] = 0.0
+            sup.status[v] = 1 if sup.dg[v] > sup.gap[v] else 0
+        sup.act[na] = v
+        sup.wdof[na] = wd
+        na += 1
+    sup.na[0] = na
+
+
+@numba.njit(**_PART)
+def support_terms(sch, st, tm, wh, sup):
+    """The supports' free compression and rate, and their coupling to the wheels (``X``) and
+    to each other (``Y``)."""
+    for a in range(sup.na[0]):
+        v = sup.act[a]
+        wd = sup.wdof[a]
+        g = sup.g[v]
+        sup.dva[a] = dot_range(g, tm.b, sup.span[v, 0], sup.span[v, 1])
+        sup.hva[a] = -(sch.a1 * (tm.D[wd] - tm.D[wd + 1]) + sch.a4 * (tm.V[wd] - tm.V[wd + 1])
+                       + sch.a5 * (tm.A[wd] - tm.A[wd + 1]))
+        for s in range(wh.lags.shape[0]):
+            x_ = 0.0
+            for j in range(4):
+                x_ += wh.Ns[s, j] * g[st.node_dof[wh.el[s] + j // 2] + j % 2]
+            sup.X[s, a] = x_
+        for b in range(sup.na[0]):
+            sup.Y[b, a] = g[sup.wdof[b]] - g[sup.wdof[b] + 1]
+
+
+@numba.njit(**_PART)
+def contacts_with_supports(a1, con, nt_, sup):
+    """The contact forces ``lam`` (wheels) and the supports' corrections ``mu`` of one step.
+
+    Wheel s: ``delta_s = dstar_s + delta0_s - W_s . lam - X_s . mu`` and ``lam_s = F(delta_s)``.
+    Void a (dynamic ``d_a = dva_a + X_.a . lam + Y_a . mu``, rate ``a1 d_a + hva_a``,
+    total ``dg_a + d_a``): open ``mu + mug = k d_tot + c rate``, closed ``mu + mug = k gap``,
+    at its gap ``d_tot = gap``.  Newton on the whole, each void's status set from the
+    current iterate; a void whose status keeps changing is held at its gap.  Returns the
+    iterations taken (``MAX_CONTACT_ITER + 1`` if it did not converge)."""
+    nw = con.lam.shape[0]
+    na = sup.na[0]
+    n = nw + na
+    lam, J, R_, X, act = con.lam, nt_.J, nt_.R, sup.X, sup.act
+    for a in range(na):
+        sup.flips[a] = 0
+    for it in range(MAX_CONTACT_ITER):
+        changed = False
+        for a in range(na):
+            changed |= support_row(it, a, a1, con, nt_, sup)
+        for s in range(nw):
+            dl = con.dstar[s] + con.delta0[s]
+            for r in range(nw):
+                dl -= con.W[s, r] * lam[r]
+            for a in range(na):
+                dl -= X[s, a] * sup.mu[act[a]]
+            if con.mode == 0:
+                f, kt = con.kh[s] * dl, con.kh[s]
+            else:
+                f, kt = hertz(dl, con.G)
+            R_[s] = lam[s] - f
+            for r in range(nw):
+                J[s, r] = kt * con.W[s, r] + (1.0 if r == s else 0.0)
+            for a in range(na):
+                J[s, nw + a] = kt * X[s, a]
+        solve_small(J, R_, n, nt_.work, nt_.step)
+        big = 0.0
+        size = 1.0
+        for s in range(nw):
+            lam[s] -= nt_.step[s]
+            if con.mode == 1 and lam[s] < 0.0:
+                lam[s] = 0.0
+            if abs(nt_.step[s]) > big:
+                big = abs(nt_.step[s])
+            if abs(lam[s]) > size:
+                size = abs(lam[s])
+        for a in range(na):
+            v = act[a]
+            sup.mu[v] -= nt_.step[nw + a]
+            if abs(nt_.step[nw + a]) > big:
+                big = abs(nt_.step[nw + a])
+            if abs(sup.mu[v] + sup.mug[v]) > size:
+                size = abs(sup.mu[v] + sup.mug[v])
+        if not changed and big <= 1e-10 * size:
+            return it + 1
+    return MAX_CONTACT_ITER + 1
+
+
+@numba.njit(**_PART)
+def support_row(it, a, a1, con, nt_, sup):
+    """Support ``a``'s status from the current iterate and its row of Newton's system; True
+    when its status changed."""
+    nw = con.lam.shape[0]
+    na = sup.na[0]
+    n = nw + na
+    lam, J, R_, X, Y, act = con.lam, nt_.J, nt_.R, sup.X, sup.Y, sup.act
+    v = act[a]
+    k, c, gap, mug, mu = sup.k[v], sup.c[v], sup.gap[v], sup.mug[v], sup.mu[v]
+    d = sup.dva[a]
+    for r in range(nw):
+        d += X[r, a] * lam[r]
+    for b in range(na):
+        d += Y[a, b] * sup.mu[act[b]]
+    dt_ = sup.dg[v] + d
+    rate = a1 * d + sup.hva[a]
+    st = sup.status[v]
+    if st == 2:
+        f = k * dt_ + c * rate - (mu + mug)
+        tol = 1e-9 * (abs(k * gap) + abs(c * rate)) + 1e-9
+        if f < -tol:
+            new = 0
+        elif f > (c * rate if c * rate > 0.0 else 0.0) + tol:
+            new = 1
+        else:
+            new = 2
+    else:
+        new = 1 if (dt_ > gap and k * (dt_ - gap) + c * rate > 0.0) else 0
+    if it > 0 and new != st:
+        sup.flips[a] += 1
+        if sup.flips[a] >= VOID_FLIPS and st != 2:
+            new = 2
+    changed = new != st
+    if changed:
+        sup.status[v] = new
+    kc = k + c * a1
+    row = nw + a
+    for j in range(n):
+        J[row, j] = 0.0
+    if sup.status[v] == 1:
+        R_[row] = mu + mug - k * gap
+        J[row, row] = 1.0
+    elif sup.status[v] == 0:
+        R_[row] = mu + mug - k * dt_ - c * rate
+        for r in range(nw):
+            J[row, r] = -kc * X[r, a]
+        for b in range(na):
+            J[row, nw + b] = -kc * Y[a, b]
+        J[row, row] += 1.0
+    else:
+        R_[row] = kc * (dt_ - gap)
+        for r in range(nw):
+            J[row, r] = kc * X[r, a]
+        for b in range(na):
+            J[row, nw + b] = kc * Y[a, b]
+    return changed
+
+
+@numba.njit(**_PART)
+def count_closed(st, win, tm, sup):
+    """Count a step for each support that bears on its ballast."""
+    for v in range(sup.sl.shape[0]):
+        if sup.inside[v] == 1:
+            wd = st.node_dof[(sup.sl[v] - win.k0[0]) * win.epb] + 2
+            d = tm.D[wd] - tm.D[wd + 1]
+            rate = tm.V[wd] - tm.V[wd + 1]
+            f = sup.k[v] * (sup.dg[v] + d) + sup.c[v] * rate - (sup.mu[v] + sup.mug[v])
+            if f > 1e-9 * sup.k[v] * (sup.gap[v] if sup.gap[v] > 1e-6 else 1e-6):
+                sup.closed[v] += 1
+        elif sup.dg[v] > sup.gap[v]:
+            sup.closed[v] += 1
+
+
+# --------------------------------------------------------------------------- recorders
+
+
+@numba.njit(**_PART)
+def sleeper_forces(i, st, win, tm, ss, sup):
+    """Pad, ballast and subgrade force (N, compression positive) at followed sleeper ``i``,
+    into ``ss.forces``."""
+    ur = ss.static[i, 0]
+    w = ss.static[i, 1]
+    b = ss.static[i, 2]
+    vr = 0.0
+    vw = 0.0
+    vb = 0.0
+    j = ss.sl[i] - win.k0[0]
+    if tm.D.shape[0] > 0 and 0 <= j <= win.n_bays:
+        du = st.node_dof[j * win.epb]
+        ur += tm.D[du]
+        w += tm.D[du + 2]
+        b += tm.D[du + 3]
+        vr = tm.V[du]
+        vw = tm.V[du + 2]
+        vb = tm.V[du + 3]
+    par = ss.par
+    ss.forces[0] = par[i, 0] * (ur - w) + par[i, 1] * (vr - vw)
+    lin = par[i, 2] * (w - b) + par[i, 3] * (vw - vb)
+    ss.forces[1] = lin
+    if sup is not None:
+        v = ss.void[i]
+        if v >= 0:
+            if sup.inside[v] == 1:
+                ss.forces[1] = 0.0 if sup.status[v] == 0 else lin - (sup.mu[v] + sup.mug[v])  # open: exactly none
+            else:
+                ss.forces[1] = par[i, 2] * (w - b - sup.gap[v] if w - b - sup.gap[v] > 0.0 else 0.0)
+    ss.forces[2] = par[i, 4] * b + par[i, 5] * vb
+
+
+@numba.njit(**_PART)
+def record_contact_loss(con, sm):
+    """Count the steps with a linear contact in tension or a Hertz contact open."""
+    lost = False
+    for s in range(con.lam.shape[0]):
+        if con.mode == 1:
+            if con.lam[s] <= 0.0:
+                sm.wheel_loss[s] += 1
+                lost = True
+        elif con.mode == 0 and con.lam[s] < 0.0:
+            lost = True
+    if lost:
+        sm.counts[1 if con.mode == 1 else 0] += 1
+
+
+@numba.njit(**_PART)
+def vehicle_row(P, row, y):
+    acc = 0.0
+    for j in range(y.shape[0]):
+        acc += P[row, j] * y[j]
+    return acc
+
+
+@numba.njit(**_PART)
+def record_rail(row, counted, st, win, tm, rp):
+    """Rail displacement (from the unloaded geometry) at each rail point: kept, and its peak
+    after settle; NaN on a deck the window does not hold whole."""
+    k0e = win.k0[0] * win.epb
+    n_el = st.n_el
+    for p in range(rp.elem.shape[0]):
+        ur = rp.ug[p]
+        rel = rp.elem[p] - k0e
+        if rp.deck[p, 0] >= 0 and not (rp.deck[p, 0] - k0e >= 0 and rp.deck[p, 1] - k0e <= n_el):
+            ur = np.nan
+        elif tm.D.shape[0] > 0 and rel >= 0 and rel < n_el:
+            for j in range(4):
+                ur += rp.N[p, j] * tm.D[st.node_dof[rel + j // 2] + j % 2]
+        if counted and ur == ur:
+            if ur > rp.peak[p]:
+                rp.peak[p] = ur
+        if row >= 0:
+            rp.out[row, p] = ur
+
+
+@numba.njit(**_PART)
+def record_bridge(row, counted, st, win, tm, bp):
+    """Deck displacement and acceleration at each bridge point while the window holds its
+    deck whole (NaN otherwise): kept, and their peaks after settle."""
+    k0e = win.k0[0] * win.epb
+    for p in range(bp.elem.shape[0]):
+        rel = bp.elem[p] - k0e
+        if tm.D.shape[0] > 0 and bp.deck[p, 0] - k0e >= 0 and bp.deck[p, 1] - k0e <= st.n_el:
+            ub = bp.ug[p]
+            ab = 0.0
+            for j in range(4):
+                dof = st.node_dof[rel + j // 2] + bp.off[p, j]
+                ub += bp.N[p, j] * tm.D[dof]
+                ab += bp.N[p, j] * tm.A[dof]
+            if counted:
+                if ub > bp.peak[p, 0]:
+                    bp.peak[p, 0] = ub
+                if abs(ab) > bp.peak[p, 1]:
+                    bp.peak[p, 1] = abs(ab)
+        else:
+            ub = np.nan
+            ab = np.nan
+        if row >= 0:
+            bp.out_d[row, p] = ub
+            bp.out_a[row, p] = ab
+
+
+@numba.njit(**_PART)
+def record_summary(vm, con, sm, P):
+    """The largest and smallest contact force and the largest car body centre acceleration."""
+    for s in range(con.lam.shape[0]):
+        if con.lam[s] > sm.values[1]:
+            sm.values[1] = con.lam[s]
+        if con.lam[s] < sm.values[2]:
+            sm.values[2] = con.lam[s]
+    for c in range(sm.centre_rows.shape[0]):
+        acc = abs(vehicle_row(P, sm.centre_rows[c], vm.A))
+        if acc > sm.values[0]:
+            sm.values[0] = acc
+
+
+@numba.njit(**_PART)
+def record_envelope(st, win, tm, ss, sup):
+    """The envelope of the sleeper forces and the rail displacement, where the window is."""
+    k0 = win.k0[0]
+    lo = k0 - ss.sl[0] if k0 - ss.sl[0] > 0 else 0
+    hi = k0 + win.n_bays + 1 - ss.sl[0]
+    if hi > ss.n_env:
+        hi = ss.n_env
+    for i in range(lo, hi):
+        sleeper_forces(i, st, win, tm, ss, sup)
+        f, ef = ss.forces, ss.env_force
+        if f[0] > ef[i, 0]:
+            ef[i, 0] = f[0]
+        if f[1] > ef[i, 1]:
+            ef[i, 1] = f[1]
+        if f[1] < ef[i, 2]:
+            ef[i, 2] = f[1]
+        if f[2] > ef[i, 3]:
+            ef[i, 3] = f[2]
+    n_nodes = ss.env_rail_static.shape[0]
+    lo = k0 * win.epb - ss.env_node0 if k0 * win.epb - ss.env_node0 > 0 else 0
+    hi = (k0 + win.n_bays) * win.epb + 1 - ss.env_node0
+    if hi > n_nodes:
+        hi = n_nodes
+    for i in range(lo, hi):
+        u = ss.env_rail_static[i] + tm.D[st.node_dof[ss.env_node0 + i - k0 * win.epb]]
+        if u > ss.env_rail[i, 0]:
+            ss.env_rail[i, 0] = u
+        if u < ss.env_rail[i, 1]:
+            ss.env_rail[i, 1] = u
+
+
+@numba.njit(**_PART)
+def record_kept(row, vm, con, kp):
+    """A kept step's vehicle outputs and contact forces."""
+    for r in range(kp.P.shape[0]):
+        dsum = kp.y0[r]
+        asum = 0.0
+        for j in range(vm.D.shape[0]):
+            dsum += kp.P[r, j] * vm.D[j]
+            asum += kp.P[r, j] * vm.A[j]
+        kp.d[row, r] = dsum
+        kp.a[row, r] = asum
+    for s in range(con.lam.shape[0]):
+        kp.lam[row, s] = con.lam[s]
+
+
+@numba.njit(**_PART)
+def record_sleepers(row, st, win, tm, ss, sup):
+    """A kept step's pad, ballast and subgrade forces at the kept sleepers."""
+    for o in range(ss.kept.shape[0]):
+        sleeper_forces(ss.kept[o], st, win, tm, ss, sup)
+        for c in range(3):
+            ss.out[row, o, c] = ss.forces[c]
+
+
+@numba.njit(**_PART)
+def record_state(row, tm, vm, sr):
+    """A kept step's full state: the track on the stretch, then the vehicles."""
+    nt = tm.D.shape[0]
+    for i in range(nt):
+        sr.D[row, i] = tm.D[i]
+        sr.V[row, i] = tm.V[i]
+    for i in range(vm.D.shape[0]):
+        sr.D[row, nt + i] = vm.D[i]
+        sr.V[row, nt + i] = vm.V[i]
+
+
+@numba.njit(**_PART)
+def record(n, j_step, st, win, tm, vm, con, rec, sup, ss, bp, sr):
+    """Every recorder's part of step ``n`` (``j_step`` within the chunk)."""
+    sm, kp = rec.summary, rec.kept
+    record_contact_loss(con, sm)
+    if sup is not None:
+        count_closed(st, win, tm, sup)
+    for c in range(kp.comfort_rows.shape[0]):
+        kp.comfort[j_step, c] = vehicle_row(kp.P, kp.comfort_rows[c], vm.A)
+    counted = n >= sm.n_settle
+    row = n // kp.every - kp.k_first if n % kp.every == 0 else -1
+    if counted or row >= 0:
+        record_rail(row, counted, st, win, tm, rec.rail)
+        if bp is not None:
+            record_bridge(row, counted, st, win, tm, bp)
+    if counted:
+        record_summary(vm, con, sm, kp.P)
+        if ss is not None:
+            if ss.n_env > 0 and tm.D.shape[0] > 0:
+                record_envelope(st, win, tm, ss, sup)
+    if row >= 0:
+        record_kept(row, vm, con, kp)
+        if ss is not None:
+            record_sleepers(row, st, win, tm, ss, sup)
+        if sr is not None:
+            record_state(row, tm, vm, sr)
+
+
+# --------------------------------------------------------------------------- the loop
+
+
+@numba.njit(cache=True, _nrt=False, error_model="numpy")
+def steps(n_first, n_start, n_last, rt, sch, track, train, solve, rec, sup, ss, bp, sr):
+    """Steps ``n_start + 1 .. n_last`` of the chunk ``n_first + 1 .. n_last``.
+
+    ``rt[j]`` is r~ under each wheel at step ``n_first + 1 + j``; ``sup``, ``ss``, ``bp`` and
+    ``sr`` (supports, followed sleepers, bridge points, kept state) may be None.  Returns
+    ``(failed, stopped)``: the step that blew up, or the step before which the loop stopped
+    because the window has reached ``k_stop`` (its matrices must change), each -1 if none."""
+    st, win, tm, cols = track
+    veh, vm, wh = train
+    con, nt_ = solve
+    on_track = tm.D.shape[0] > 0
+    moving = win.n_bays < win.line_bays
+    counts = rec.summary.counts
+    for n in range(n_start + 1, n_last + 1):
+        j_step = n - n_first - 1
+        tn = sch.dt * n
+        xl = sch.x_start + sch.speed * sch.dt * n + 0.5 * sch.accel * tn * tn
+        if sup is not None:
+            sup.na[0] = 0
+        if on_track:
+            if moving:
+                if shift_window(win, tm, xl):
+                    return -1, n
+            track_load(sch, st, tm)
+            wheels_on_stretch(xl, st, win, wh, cols, counts)
+            if sup is not None:
+                supports_on_stretch(st, win, sup, counts)
+        vehicle_load(sch, veh, vm)
+        contact_compliance(rt[j_step], veh, vm, st, tm, wh, cols, con, on_track)
+        if sup is not None:
+            support_terms(sch, st, tm, wh, sup)
+        solve_contacts(sch.a1, con, nt_, sup, counts)
+        if on_track:
+            solve_track(st, tm, wh, con, sup)
+        vehicle_response(veh, vm, con)
+        newmark_update(sch, tm)
+        newmark_update(sch, vm)
+        if not within(vm.D, sch.max_disp) or (n % TRACK_CHECK == 0 and not within(tm.D, sch.max_disp)):
+            return n, -1
+        record(n, j_step, st, win, tm, vm, con, rec, sup, ss, bp, sr)
+    return -1, -1
