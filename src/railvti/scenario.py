@@ -926,86 +926,135 @@ def _describe(err: dict, data: Any) -> tuple[str, str]:
 
 
 def _semantic_problems(s: Scenario) -> list[tuple[str, str]]:
-    """Cross-key checks that a per-key type/bound check cannot express."""
+    """Cross-key checks that a per-key type/bound check cannot express, table by table.
+
+    The checks that build a part of the model (the window, the wheelsets' travel, the
+    measured profiles' coverage) run only on what no earlier check found a problem in.
+    """
+    out = _vehicles_problems(s.vehicles)
+    out += _track_problems(s, earlier=bool(out))
+    out += _line_problems(s)
+    out += _contact_problems(s.contact)
+    out += _run_problems(s.run)
+    out += _output_problems(s)
+    out += _irregularity_problems(s.irregularity)
+    if not out:
+        out += _travel_problems(s)
+    if not out:
+        out += _coverage_problems(s)
+    return out
+
+
+def _rail_reach(t: Track) -> float:
+    """The rail's length in m as far as the keys tell it (``length`` while a DSM track lacks
+    its sleeper spacing)."""
+    return t.rail_length if (t.model == "rigid" or t.sleeper_spacing) else t.length
+
+
+def _vehicles_problems(vehicles: tuple[Vehicle, ...]) -> list[tuple[str, str]]:
+    """Each vehicle's keys, and the train's order: each vehicle behind the one before."""
+    out: list[tuple[str, str]] = []
+    prev_tail = None
+    for i, v in enumerate(vehicles):
+        p = f"vehicles[{i}]"
+        out += _vehicle_problems(v, p)
+        if i == 0 and v.offset != 0:
+            out.append((f"{p}.offset", f"the first vehicle's offset must be 0 (got {v.offset:g})"))
+        if prev_tail is not None and v.offset < prev_tail:
+            out.append((f"{p}.offset", f"{v.offset:g} m puts its leading wheelset ahead of the previous vehicle's "
+                        f"trailing wheelset ({prev_tail:g} m behind the train's front)"))
+        prev_tail = v.wheelset_lags[-1]
+    return out
+
+
+def _vehicle_problems(v: Vehicle, p: str) -> list[tuple[str, str]]:
+    """One vehicle's keys (``p`` its key path): car body, bogies, equipment, wheel flats."""
+    out = _carbody_problems(v, p)
+    add = lambda key, msg: out.append((key, msg))  # noqa: E731
+    L = v.carbody_length
+    if isinstance(v.modal_damping, tuple) and len(v.modal_damping) != v.flexible_modes:
+        add(f"{p}.modal_damping", f"has {len(v.modal_damping)} values for flexible_modes = {v.flexible_modes}")
+    if v.bogie_half_distance >= L / 2:
+        add(f"{p}.bogie_half_distance", f"bogie centres at L/2 +- {v.bogie_half_distance:g} m lie outside the "
+            f"car body (carbody_length {L:g} m): must be < {L / 2:g}")
+    if v.wheelbase_half >= v.bogie_half_distance:
+        add(f"{p}.wheelbase_half", f"the two bogies' wheelsets overlap: must be < bogie_half_distance "
+            f"({v.bogie_half_distance:g} m)")
+    for k, e in enumerate(v.equipment):
+        out += _equipment_problems(e, f"{p}.equipment[{k}]", L)
+    for k, fl in enumerate(v.wheel_flats):
+        if fl.length >= fl.circumference:
+            add(f"{p}.wheel_flats[{k}].length", f"{fl.length:g} m is not shorter than the wheel's circumference "
+                f"({fl.circumference:.4g} m for wheel_radius {fl.wheel_radius:g} m)")
+    return out
+
+
+def _equipment_problems(e: Equipment, q: str, L: float) -> list[tuple[str, str]]:
+    """One equipment item (``q`` its key path) on a car body ``L`` m long: where it hangs, and
+    its mount (a rigid body on mounts, elastic by stiffness or by frequency, or rigid)."""
     out: list[tuple[str, str]] = []
     add = lambda key, msg: out.append((key, msg))  # noqa: E731
+    if e.position > L:
+        add(f"{q}.position", f"{e.position:g} m lies outside the car body (0 .. {L:g} m)")
+    if (e.mounts is None) != (e.pitch_inertia is None):
+        add(f"{q}.mounts" if e.mounts is None else f"{q}.pitch_inertia",
+            "mounts and pitch_inertia go together: a rigid body on its mounts needs both")
+    if e.mounts is not None:
+        if len(e.mounts) < 2:
+            add(f"{q}.mounts", f"a rigid body needs two or more mounts (got {len(e.mounts)})")
+        for j, xm in enumerate(e.mounts):
+            if xm > L:
+                add(f"{q}.mounts[{j}]", f"{xm:g} m lies outside the car body (0 .. {L:g} m)")
+        if e.stiffness is None:
+            add(f"{q}.stiffness", "required with mounts (N/m per mount)")
+        for key in ("frequency", "damping_ratio"):
+            if getattr(e, key) is not None:
+                add(f"{q}.{key}", "not with mounts: give stiffness and damping per mount")
+        return out
+    if e.stiffness is not None and e.frequency is not None:
+        add(f"{q}.frequency", "stiffness and frequency are both given: give one of them (stiffness "
+            "with damping, or frequency with damping_ratio)")
+    elif e.frequency is not None and e.damping is not None:
+        add(f"{q}.damping", "damping with frequency: give damping_ratio with frequency (or stiffness "
+            "with damping)")
+    elif e.stiffness is not None and e.damping_ratio is not None:
+        add(f"{q}.damping_ratio", "damping_ratio with stiffness: give damping (N s/m) with stiffness "
+            "(or frequency with damping_ratio)")
+    elif e.stiffness is None and e.frequency is None:
+        if e.damping is not None:
+            add(f"{q}.damping", "damping without stiffness: give stiffness for an elastic "
+                "mount, or neither for a rigid mount")
+        if e.damping_ratio is not None:
+            add(f"{q}.damping_ratio", "damping_ratio without frequency: give frequency for an elastic "
+                "mount, or neither for a rigid mount")
+    return out
 
-    prev_tail = None
-    for i, v in enumerate(s.vehicles):
-        p = f"vehicles[{i}]"
-        L = v.carbody_length
-        out.extend(_carbody_problems(v, p))
-        if isinstance(v.modal_damping, tuple) and len(v.modal_damping) != v.flexible_modes:
-            add(f"{p}.modal_damping", f"has {len(v.modal_damping)} values for flexible_modes = {v.flexible_modes}")
-        if v.bogie_half_distance >= L / 2:
-            add(f"{p}.bogie_half_distance", f"bogie centres at L/2 +- {v.bogie_half_distance:g} m lie outside the "
-                f"car body (carbody_length {L:g} m): must be < {L / 2:g}")
-        if v.wheelbase_half >= v.bogie_half_distance:
-            add(f"{p}.wheelbase_half", f"the two bogies' wheelsets overlap: must be < bogie_half_distance "
-                f"({v.bogie_half_distance:g} m)")
-        for k, e in enumerate(v.equipment):
-            if e.position > L:
-                add(f"{p}.equipment[{k}].position", f"{e.position:g} m lies outside the car body (0 .. {L:g} m)")
-            q = f"{p}.equipment[{k}]"
-            if (e.mounts is None) != (e.pitch_inertia is None):
-                add(f"{q}.mounts" if e.mounts is None else f"{q}.pitch_inertia",
-                    "mounts and pitch_inertia go together: a rigid body on its mounts needs both")
-            if e.mounts is not None:
-                if len(e.mounts) < 2:
-                    add(f"{q}.mounts", f"a rigid body needs two or more mounts (got {len(e.mounts)})")
-                for j, xm in enumerate(e.mounts):
-                    if xm > L:
-                        add(f"{q}.mounts[{j}]", f"{xm:g} m lies outside the car body (0 .. {L:g} m)")
-                if e.stiffness is None:
-                    add(f"{q}.stiffness", "required with mounts (N/m per mount)")
-                for key in ("frequency", "damping_ratio"):
-                    if getattr(e, key) is not None:
-                        add(f"{q}.{key}", "not with mounts: give stiffness and damping per mount")
-                continue
-            if e.stiffness is not None and e.frequency is not None:
-                add(f"{q}.frequency", "stiffness and frequency are both given: give one of them (stiffness "
-                    "with damping, or frequency with damping_ratio)")
-            elif e.frequency is not None and e.damping is not None:
-                add(f"{q}.damping", "damping with frequency: give damping_ratio with frequency (or stiffness "
-                    "with damping)")
-            elif e.stiffness is not None and e.damping_ratio is not None:
-                add(f"{q}.damping_ratio", "damping_ratio with stiffness: give damping (N s/m) with stiffness "
-                    "(or frequency with damping_ratio)")
-            elif e.stiffness is None and e.frequency is None:
-                if e.damping is not None:
-                    add(f"{q}.damping", "damping without stiffness: give stiffness for an elastic "
-                        "mount, or neither for a rigid mount")
-                if e.damping_ratio is not None:
-                    add(f"{q}.damping_ratio", "damping_ratio without frequency: give frequency for an elastic "
-                        "mount, or neither for a rigid mount")
-        for k, fl in enumerate(v.wheel_flats):
-            if fl.length >= fl.circumference:
-                add(f"{p}.wheel_flats[{k}].length", f"{fl.length:g} m is not shorter than the wheel's circumference "
-                    f"({fl.circumference:.4g} m for wheel_radius {fl.wheel_radius:g} m)")
-        if i == 0 and v.offset != 0:
-            add(f"{p}.offset", f"the first vehicle's offset must be 0 (got {v.offset:g})")
-        if prev_tail is not None and v.offset < prev_tail:
-            add(f"{p}.offset", f"{v.offset:g} m puts its leading wheelset ahead of the previous vehicle's trailing "
-                f"wheelset ({prev_tail:g} m behind the train's front)")
-        prev_tail = v.wheelset_lags[-1]
 
+def _track_problems(s: Scenario, earlier: bool) -> list[tuple[str, str]]:
+    """The DSM track's keys and length, and its window (only when neither these nor the
+    ``earlier`` checks found a problem)."""
     t = s.track
-    if t.model == "dsm":
-        for key in Track.DSM_KEYS:
-            if getattr(t, key) is None:
-                add(f"track.{key}", 'required key is missing (model = "dsm")')
-        if t.sleeper_spacing is not None and t.length / t.sleeper_spacing < 4:
-            add("track.length", f"{t.length:g} m holds fewer than 4 sleeper bays of {t.sleeper_spacing:g} m")
-        elif t.sleeper_spacing is not None and not out:
-            from .window import window_problem
+    out: list[tuple[str, str]] = []
+    if t.model != "dsm":
+        return out
+    for key in Track.DSM_KEYS:
+        if getattr(t, key) is None:
+            out.append((f"track.{key}", 'required key is missing (model = "dsm")'))
+    if t.sleeper_spacing is not None and t.length / t.sleeper_spacing < 4:
+        out.append(("track.length", f"{t.length:g} m holds fewer than 4 sleeper bays of {t.sleeper_spacing:g} m"))
+    elif t.sleeper_spacing is not None and not out and not earlier:
+        from .window import window_problem
 
-            problem = window_problem(t, s.wheelset_lags)
-            if problem:
-                add("track.window", problem)
+        problem = window_problem(t, s.wheelset_lags)
+        if problem:
+            out.append(("track.window", problem))
+    return out
 
-    out.extend(_line_problems(s))
 
-    c = s.contact
+def _contact_problems(c: Contact) -> list[tuple[str, str]]:
+    """The contact constant: given, or from wheel_radius and tread."""
+    out: list[tuple[str, str]] = []
+    add = lambda key, msg: out.append((key, msg))  # noqa: E731
     if c.constant is not None and (c.wheel_radius is not None or c.tread is not None):
         add("contact.constant", "give either constant, or wheel_radius and tread, not both")
     elif c.constant is None:
@@ -1015,8 +1064,14 @@ def _semantic_problems(s: Scenario) -> list[tuple[str, str]]:
             add("contact.tread", 'required with wheel_radius ("conical" or "worn")')
     if c.tread is not None and c.wheel_radius is None and c.constant is None:
         add("contact.wheel_radius", "required with tread")
+    return out
 
-    r = s.run
+
+def _run_problems(r: Run) -> list[tuple[str, str]]:
+    """The run's speed (one of speed, speed_kmh), its ends (reached before the train
+    stops) and the Newmark parameters."""
+    out: list[tuple[str, str]] = []
+    add = lambda key, msg: out.append((key, msg))  # noqa: E731
     if r.speed is not None and r.speed_kmh is not None:
         add("run.speed_kmh", "speed and speed_kmh are both given: give exactly one")
     elif r.speed is None and r.speed_kmh is None:
@@ -1031,7 +1086,14 @@ def _semantic_problems(s: Scenario) -> list[tuple[str, str]]:
         add("run.newmark_beta", f"must be > 0: the scheme is implicit (got {r.newmark_beta:g})")
     if r.newmark_gamma <= 0:
         add("run.newmark_gamma", f"must be > 0 (got {r.newmark_gamma:g})")
+    return out
 
+
+def _output_problems(s: Scenario) -> list[tuple[str, str]]:
+    """The variables to keep, and the car body and rail points (on the car body, on the
+    track)."""
+    out: list[tuple[str, str]] = []
+    add = lambda key, msg: out.append((key, msg))  # noqa: E731
     names = s.output.variables or ()
     for k, name in enumerate(names):
         if name not in RESULT_VARIABLES:
@@ -1042,17 +1104,23 @@ def _semantic_problems(s: Scenario) -> list[tuple[str, str]]:
             add(f"output.variables[{k}]", f"{name!r} is listed twice")
         elif name in SLEEPER_VARIABLES and not s.output.sleepers:
             add(f"output.variables[{k}]", f"{name!r} needs output.sleepers (the sleepers to record, m)")
-
     L0 = min(v.carbody_length for v in s.vehicles)
     for k, xi in enumerate(s.output.carbody_points or ()):
         if not 0 <= xi <= L0:
             add(f"output.carbody_points[{k}]", f"{xi:g} m lies outside the car body (0 .. {L0:g} m)")
-    rail_len = t.rail_length if (t.model == "rigid" or t.sleeper_spacing) else t.length
+    rail_len = _rail_reach(s.track)
     for k, x in enumerate(s.output.rail_points or ()):
         if not 0 <= x <= rail_len:
             add(f"output.rail_points[{k}]", f"{x:g} m lies outside the track (0 .. {rail_len:g} m)")
+    return out
 
-    for k, irr in enumerate(s.irregularity):
+
+def _irregularity_problems(irregularity: tuple) -> list[tuple[str, str]]:
+    """Each profile's own keys: a harmonic's whole half wavelengths, a spectrum's band, a
+    measured profile's file."""
+    out: list[tuple[str, str]] = []
+    add = lambda key, msg: out.append((key, msg))  # noqa: E731
+    for k, irr in enumerate(irregularity):
         p = f"irregularity[{k}]"
         if isinstance(irr, Harmonic):
             if irr.end <= irr.start:
@@ -1068,30 +1136,45 @@ def _semantic_problems(s: Scenario) -> list[tuple[str, str]]:
         elif isinstance(irr, ProfileIrregularity):
             if not Path(irr.file).is_file():
                 add(f"{p}.file", f"no such file: {irr.file}")
+    return out
 
-    if not out and r.end > r.start and (r.speed is None) != (r.speed_kmh is None):
-        x_last = r.position(r.n_steps * r.time_step)
-        wheel = 0
-        for i, v in enumerate(s.vehicles):
-            for j, lag in enumerate(v.wheelset_lags):
-                wheel += 1
-                lo, hi = r.start - lag, x_last - lag
-                if lo < 0 or hi > rail_len:
-                    add("run.start" if lo < 0 else "run.end",
-                        f"wheelset {wheel} (vehicle {i + 1}, wheelset {j + 1}) would run over {lo:g} .. {hi:g} m, "
-                        f"outside the track (0 .. {rail_len:g} m)")
-        measured = [(k, irr) for k, irr in enumerate(s.irregularity) if isinstance(irr, ProfileIrregularity)]
-        if measured and not out:
-            from .irregularity import ProfileError, build_profile
 
-            lo, hi = r.start - max(s.wheelset_lags), x_last
-            for k, irr in measured:
-                try:
-                    problem = build_profile([irr]).coverage_problem(lo, hi)
-                except ProfileError as exc:
-                    problem = str(exc)
-                if problem:
-                    add(f"irregularity[{k}].file", problem)
+def _travel_problems(s: Scenario) -> list[tuple[str, str]]:
+    """Where each wheelset runs from run.start to run.end: on the track (a scenario without
+    other problems, so the run's speed and ends are sound)."""
+    r = s.run
+    rail_len = _rail_reach(s.track)
+    x_last = r.position(r.n_steps * r.time_step)
+    out: list[tuple[str, str]] = []
+    wheel = 0
+    for i, v in enumerate(s.vehicles):
+        for j, lag in enumerate(v.wheelset_lags):
+            wheel += 1
+            lo, hi = r.start - lag, x_last - lag
+            if lo < 0 or hi > rail_len:
+                out.append(("run.start" if lo < 0 else "run.end",
+                            f"wheelset {wheel} (vehicle {i + 1}, wheelset {j + 1}) would run over {lo:g} .. {hi:g} m, "
+                            f"outside the track (0 .. {rail_len:g} m)"))
+    return out
+
+
+def _coverage_problems(s: Scenario) -> list[tuple[str, str]]:
+    """Whether each measured profile covers the stretch the wheelsets run over (a scenario
+    without other problems)."""
+    from .irregularity import ProfileError, build_profile
+
+    r = s.run
+    lo, hi = r.start - max(s.wheelset_lags), r.position(r.n_steps * r.time_step)
+    out: list[tuple[str, str]] = []
+    for k, irr in enumerate(s.irregularity):
+        if not isinstance(irr, ProfileIrregularity):
+            continue
+        try:
+            problem = build_profile([irr]).coverage_problem(lo, hi)
+        except ProfileError as exc:
+            problem = str(exc)
+        if problem:
+            out.append((f"irregularity[{k}].file", problem))
     return out
 
 
