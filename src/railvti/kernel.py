@@ -49,7 +49,9 @@ module could leave a stale compiled loop behind after an edit.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import time
 from collections import namedtuple
 
 import numba
@@ -57,7 +59,8 @@ import numpy as np
 
 __all__ = ["Scheme", "Stretch", "Window", "Motion", "Columns", "Vehicles", "Wheels", "Contact", "Newton", "Supports",
            "Summary", "Kept", "RailPoints", "BridgePoints", "SleeperSet", "StateRecord", "Track", "Train",
-           "ContactSolve", "Recorders", "steps", "full_rows", "unit_factor", "MAX_CONTACT_ITER", "TRACK_CHECK"]
+           "ContactSolve", "Recorders", "steps", "full_rows", "unit_factor", "compiling", "MAX_CONTACT_ITER",
+           "TRACK_CHECK"]
 
 # --------------------------------------------------------------------------- bundles
 
@@ -975,3 +978,34 @@ def steps(n_first, n_start, n_last, rt, sch, track, train, solve, rec, sup, ss, 
             return n, -1
         record(n, j_step, st, win, tm, vm, con, rec, sup, ss, bp, sr)
     return -1, -1
+
+
+# --------------------------------------------------------------------------- compiling
+
+
+@contextlib.contextmanager
+def compiling(started, finished=None):
+    """Within this context, call ``started()`` when numba starts compiling the kernel (a run
+    of a kind this machine's cache does not hold yet) and ``finished(seconds)`` when it is
+    done; loading the kernel from the cache calls neither."""
+    from numba.core import event
+
+    class Listener(event.Listener):
+        depth = 0
+        t0 = 0.0
+
+        def on_start(self, ev):
+            if ev.data["dispatcher"].py_func.__module__ == __name__:
+                if self.depth == 0:
+                    self.t0 = time.perf_counter()
+                    started()
+                self.depth += 1
+
+        def on_end(self, ev):
+            if ev.data["dispatcher"].py_func.__module__ == __name__:
+                self.depth -= 1
+                if self.depth == 0 and finished is not None:
+                    finished(time.perf_counter() - self.t0)
+
+    with event.install_listener("numba:compile", Listener()):
+        yield
