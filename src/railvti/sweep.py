@@ -776,6 +776,193 @@ def _kill_pool(pool: cf.ProcessPoolExecutor) -> None:
         p.join(timeout=5)
 
 
+@dataclasses.dataclass(frozen=True)
+class _Plan:
+    """Which of a sweep's cases run now, from the records in its output folder.
+
+    Attributes
+    ----------
+    out_dir : pathlib.Path
+        The output folder (``cases/<hash>.*`` and the summary files).
+    mode : {"time", "spectral"}
+        How the cases run (which records and files are theirs).
+    distinct : dict of str to Case
+        The sweep's distinct cases by hash, in case order.
+    todo : list of Case
+        Those to run: without a record (retrying: or with a failed one).
+    failed : int
+        Those not run again whose record says "failed".
+    """
+
+    out_dir: Path
+    mode: str
+    distinct: dict[str, Case]
+    todo: list[Case]
+    failed: int
+
+    @property
+    def total(self) -> int:
+        """Distinct cases of the sweep."""
+        return len(self.distinct)
+
+    @property
+    def reused(self) -> int:
+        """Distinct cases whose records are kept (not run now)."""
+        return self.total - len(self.todo)
+
+    def finished(self) -> int:
+        """Distinct cases with a record now."""
+        return sum(_read_record(self.out_dir, h, self.mode) is not None for h in self.distinct)
+
+
+def _plan(sweep: Sweep, out_dir: Path, mode: str, retry_failed: bool) -> _Plan:
+    """Make the output folder (its ``cases`` folder, without a killed run's partial files)
+    and plan the run: the cases without a final record."""
+    (out_dir / "cases").mkdir(parents=True, exist_ok=True)
+    for stale in (out_dir / "cases").glob(".*.part"):  # left by a killed run
+        stale.unlink(missing_ok=True)
+    distinct: dict[str, Case] = {}
+    for case in sweep.cases:
+        distinct.setdefault(case.hash, case)
+    todo: list[Case] = []
+    failed = 0
+    for h, case in distinct.items():
+        rec = _read_record(out_dir, h, mode)
+        if rec is None or (retry_failed and rec["status"] == "failed"):
+            todo.append(case)
+        elif rec["status"] == "failed":
+            failed += 1
+    return _Plan(out_dir, mode, distinct, todo, failed)
+
+
+def _open_executor(plan: _Plan, executor: cf.Executor | None, workers: int | None,
+                   dask_client=None) -> tuple[cf.Executor | None, cf.ProcessPoolExecutor | None]:
+    """The executor to run ``plan`` on (the given one, the dask client's, this process or a
+    new process pool) and the pool if it is our own (None otherwise)."""
+    if dask_client is not None:
+        return dask_client.get_executor(pure=False), None
+    if executor is None and plan.todo and plan.mode == "spectral" and workers is None:
+        return _InlineExecutor(), None  # milliseconds a case: starting worker processes would cost more
+    if executor is None and plan.todo:
+        pool = cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1,
+                                      initializer=_pool_worker_init, initargs=(os.getpid(),))
+        return pool, pool
+    return executor, None
+
+
+class _Execution:
+    """A plan's cases on an executor: submitted a window at a time (twice the executor's
+    width, plus one), each finished case written (its result, then its record), counted and
+    reported to ``progress(done, total, failed)``.
+
+    Attributes
+    ----------
+    done, failed : int
+        Distinct cases with a record (reused ones included), and those of them failed.
+    ran, lost : int
+        Cases run now; cases lost (a worker died, a future was cancelled, the dask scheduler
+        went away: no record).
+    problem : str
+        Why the run stopped early ("" when it did not).
+    """
+
+    def __init__(self, plan: _Plan, executor: cf.Executor | None, dask_client=None,
+                 progress: Callable[[int, int, int], None] | None = None):
+        self.plan, self.executor, self.dask_client, self.progress = plan, executor, dask_client, progress
+        self.done, self.failed, self.ran, self.lost = plan.reused, plan.failed, 0, 0
+        self.problem = ""
+        self.window = 2 * _executor_width(executor, dask_client) + 1 if plan.todo else 0
+        self.pending: dict[cf.Future, Case] = {}
+        self.queue = iter(plan.todo)
+
+    def run(self) -> None:
+        """Submit and collect until every case has finished or is lost."""
+        while True:
+            self._submit()
+            if not self.pending:
+                break
+            finished, _ = cf.wait(self.pending, timeout=_DASK_POLL if self.dask_client is not None else None,
+                                  return_when=cf.FIRST_COMPLETED)
+            if not finished and self._scheduler_gone():
+                # the scheduler went away: its futures never finish (and cannot be cancelled
+                # through the closed client); what has no record is lost
+                self.lost += len(self.pending) + self._unsubmitted()
+                self.pending.clear()
+                break
+            for fut in finished:
+                self._collect(fut, self.pending.pop(fut))
+        if self.lost and self._scheduler_gone():
+            self.problem = f"lost the connection to the dask scheduler (client {self.dask_client.status})"
+
+    def stop(self, own_pool: cf.ProcessPoolExecutor | None) -> None:
+        """Stop at once (Ctrl-C): cancel the pending cases, write those already finished, and
+        stop our own process pool ``own_pool`` (or the dask client's executor)."""
+        for fut in self.pending:
+            fut.cancel()
+        for fut, case in list(self.pending.items()):
+            if fut.done() and not fut.cancelled():
+                try:
+                    self._collect(fut, case)
+                except Exception:  # noqa: BLE001 - keep going: we are stopping
+                    traceback.print_exc()
+        if own_pool is not None:
+            _kill_pool(own_pool)
+        elif self.dask_client is not None:
+            self.executor.shutdown(wait=False)
+
+    def _submit(self) -> None:
+        """Fill the window from the queue; a broken executor or closed dask client loses the
+        case and every one not yet submitted."""
+        while len(self.pending) < self.window:
+            case = next(self.queue, None)
+            if case is None:
+                break
+            try:
+                self.pending[self.executor.submit(run_case, case.scenario, self.plan.mode)] = case
+            except cf.BrokenExecutor:  # a worker died: what is not submitted is lost too
+                self.lost += 1 + self._unsubmitted()
+            except Exception as exc:  # noqa: BLE001 - dask: ClosedClientError
+                if self.dask_client is None or type(exc).__name__ != "ClosedClientError":
+                    raise
+                self.lost += 1 + self._unsubmitted()
+
+    def _unsubmitted(self) -> int:
+        """Empty the queue; the number of cases it held."""
+        return sum(1 for _ in self.queue)
+
+    def _scheduler_gone(self) -> bool:
+        return self.dask_client is not None and self.dask_client.status not in ("running", "connecting")
+
+    def _collect(self, fut: cf.Future, case: Case) -> None:
+        """Write the finished case of ``fut`` (a crash outside run_case is a failed case) or
+        count it lost."""
+        try:
+            outcome = fut.result()
+        except (cf.CancelledError, cf.BrokenExecutor):
+            self.lost += 1
+            return
+        except Exception as exc:  # noqa: BLE001 - a worker-side crash outside run_case
+            if type(exc).__name__ in ("KilledWorker", "CommClosedError"):
+                self.lost += 1
+                return
+            outcome = (None, "failed", f"{type(exc).__name__}: {exc}", {}, math.nan)
+        _write_case(self.plan.out_dir, case, outcome, self.plan.mode)
+        self.done += 1
+        self.ran += 1
+        self.failed += outcome[1] == "failed"
+        if self.progress:
+            self.progress(self.done, self.plan.total, self.failed)
+
+
+def _summarise(sweep: Sweep, plan: _Plan, execution: _Execution, t0: float) -> SweepSummary:
+    """Rewrite the summary files from the records and count (``t0``: the run's start, s of
+    ``time.perf_counter``)."""
+    rows, columns = write_summary(sweep, plan.out_dir, plan.mode)
+    failed = sum(r["status"] == "failed" for r in {row["case"]: row for row in rows}.values())
+    return SweepSummary(rows, columns, execution.ran, plan.reused, failed, execution.lost, time.perf_counter() - t0,
+                        *_summary_paths(plan.out_dir, plan.mode), execution.problem)
+
+
 def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = None, workers: int | None = None,
               progress: Callable[[int, int, int], None] | None = None, dask_client=None,
               retry_failed: bool = False, mode: str = "time") -> SweepSummary:
@@ -827,107 +1014,17 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = 
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     t0 = time.perf_counter()
-    out_dir = Path(out_dir)
-    (out_dir / "cases").mkdir(parents=True, exist_ok=True)
-    for stale in (out_dir / "cases").glob(".*.part"):  # left by a killed run
-        stale.unlink(missing_ok=True)
-    distinct: dict[str, Case] = {}
-    for case in sweep.cases:
-        distinct.setdefault(case.hash, case)
-    todo: list[Case] = []
-    failed = 0
-    for h, case in distinct.items():
-        rec = _read_record(out_dir, h, mode)
-        if rec is None or (retry_failed and rec["status"] == "failed"):
-            todo.append(case)
-        elif rec["status"] == "failed":
-            failed += 1
-    total = len(distinct)
-    reused = total - len(todo)
-    done = reused
-    ran = lost = 0
+    plan = _plan(sweep, Path(out_dir), mode, retry_failed)
     if progress:
-        progress(done, total, failed)
-
-    own_pool = None
-    if dask_client is not None:
-        executor = dask_client.get_executor(pure=False)
-    elif executor is None and todo and mode == "spectral" and workers is None:
-        executor = _InlineExecutor()  # milliseconds a case: starting worker processes would cost more
-    elif executor is None and todo:
-        own_pool = executor = cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1,
-                                                     initializer=_pool_worker_init, initargs=(os.getpid(),))
-    window = 2 * _executor_width(executor, dask_client) + 1 if todo else 0
-    pending: dict[cf.Future, Case] = {}
-    queue = iter(todo)
-    problem = ""
-
-    def collect(fut: cf.Future, case: Case) -> None:
-        nonlocal done, ran, failed, lost
-        try:
-            outcome = fut.result()
-        except (cf.CancelledError, cf.BrokenExecutor):
-            lost += 1
-            return
-        except Exception as exc:  # noqa: BLE001 - a worker-side crash outside run_case
-            if type(exc).__name__ in ("KilledWorker", "CommClosedError"):
-                lost += 1
-                return
-            outcome = (None, "failed", f"{type(exc).__name__}: {exc}", {}, math.nan)
-        _write_case(out_dir, case, outcome, mode)
-        done += 1
-        ran += 1
-        failed += outcome[1] == "failed"
-        if progress:
-            progress(done, total, failed)
-
+        progress(plan.reused, plan.total, plan.failed)
+    executor, own_pool = _open_executor(plan, executor, workers, dask_client)
+    execution = _Execution(plan, executor, dask_client, progress)
     try:
-        while True:
-            while len(pending) < window:
-                case = next(queue, None)
-                if case is None:
-                    break
-                try:
-                    pending[executor.submit(run_case, case.scenario, mode)] = case
-                except cf.BrokenExecutor:  # a worker died: what is not submitted is lost too
-                    lost += 1 + sum(1 for _ in queue)
-                except Exception as exc:  # noqa: BLE001 - dask: ClosedClientError
-                    if dask_client is None or type(exc).__name__ != "ClosedClientError":
-                        raise
-                    lost += 1 + sum(1 for _ in queue)
-            if not pending:
-                break
-            finished, _ = cf.wait(pending, timeout=_DASK_POLL if dask_client is not None else None,
-                                  return_when=cf.FIRST_COMPLETED)
-            if not finished and dask_client is not None and dask_client.status not in ("running", "connecting"):
-                # the scheduler went away: its futures never finish (and cannot be cancelled
-                # through the closed client); what has no record is lost
-                lost += len(pending) + sum(1 for _ in queue)
-                pending.clear()
-                break
-            for fut in finished:
-                collect(fut, pending.pop(fut))
-        if dask_client is not None and lost and dask_client.status not in ("running", "connecting"):
-            problem = f"lost the connection to the dask scheduler (client {dask_client.status})"
+        execution.run()
     except KeyboardInterrupt:
-        for fut in pending:
-            fut.cancel()
-        for fut, case in list(pending.items()):
-            if fut.done() and not fut.cancelled():
-                try:
-                    collect(fut, case)
-                except Exception:  # noqa: BLE001 - keep going: we are stopping
-                    traceback.print_exc()
-        if own_pool is not None:
-            _kill_pool(own_pool)
-        elif dask_client is not None:
-            executor.shutdown(wait=False)
-        finished_now = sum(_read_record(out_dir, h, mode) is not None for h in distinct)
-        raise SweepInterrupted(finished_now, total, out_dir) from None
+        execution.stop(own_pool)
+        raise SweepInterrupted(plan.finished(), plan.total, plan.out_dir) from None
     finally:
         if own_pool is not None:
             own_pool.shutdown(wait=True)
-    rows, columns = write_summary(sweep, out_dir, mode)
-    failed = sum(r["status"] == "failed" for r in {row["case"]: row for row in rows}.values())
-    return SweepSummary(rows, columns, ran, reused, failed, lost, time.perf_counter() - t0,
-                        *_summary_paths(out_dir, mode), problem)
+    return _summarise(sweep, plan, execution, t0)
