@@ -44,17 +44,17 @@ def report_rows(ds) -> list[tuple[str, str, str]]:
 
 
 def _summary(ds) -> list[str]:
-    from .cli import _run_summary, _summary_lines
     from .scenario import scenario_from_dict
+    from .summary import result_lines, scenario_lines
 
     import tomllib
 
     lines = []
     try:
-        lines += _summary_lines(scenario_from_dict(tomllib.loads(ds.attrs["scenario"]), source="the result's scenario"))
+        lines += scenario_lines(scenario_from_dict(tomllib.loads(ds.attrs["scenario"]), source="the result's scenario"))
     except Exception as exc:  # a scenario whose files have moved: its text is still shown below
         lines.append(f"(the scenario could not be read again: {exc})")
-    return lines + [""] + _run_summary(ds)
+    return lines + [""] + result_lines(ds)
 
 
 def _page(ds, result: Path, figures: list[Path]) -> str:

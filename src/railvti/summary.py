@@ -1,0 +1,238 @@
+"""The run summary's text: what ``railvti check`` prints of a scenario, what ``railvti run``
+prints of a result, and what the report (:mod:`railvti.report`) embeds of both.
+
+Lean at import (numpy and the scenario only): the command line imports it for ``railvti
+check``, which must not load the stepping and result stack; the physics each line needs
+(the car body's modes, the window, the decks' frequencies) is imported where it is used.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .scenario import Scenario, Vehicle
+
+__all__ = ["scenario_lines", "result_lines"]
+
+
+def scenario_lines(s: Scenario) -> list[str]:
+    """The scenario as ``railvti check`` prints it: a line or a few per table.
+
+    Parameters
+    ----------
+    s : Scenario
+        A validated scenario.
+
+    Returns
+    -------
+    list of str
+        The lines, without line ends: the scenario's name, each vehicle (masses in kg,
+        lengths in m, stiffnesses in N/m, static wheel loads in kN), the track, the contact,
+        the run (speed in km/h, time step in s), the irregularity and the outputs.
+    """
+    lines = [f"scenario: {s.name or '(unnamed)'}  (format {s.format})"]
+    for i, v in enumerate(s.vehicles):
+        lines += _vehicle_lines(s, i, v)
+    lines += _track_lines(s)
+    lines += _run_lines(s)
+    lines += _output_lines(s)
+    return lines
+
+
+def _vehicle_lines(s: Scenario, i: int, v: Vehicle) -> list[str]:
+    """Vehicle ``i`` (from 0) of ``s``: car body, bogies, equipment, wheel flats, static
+    wheel loads and, with linear contact, the contact stiffnesses."""
+    from .contact import linear_stiffness
+    from .vehicle import static_wheel_loads
+
+    c = s.contact
+    body = "rigid car body" if v.flexible_modes == 0 else f"flexible car body, {v.flexible_modes} bending modes"
+    lines = [f"vehicle {i + 1}: offset {v.offset:g} m, car body {v.carbody_mass:g} kg, L = {v.carbody_length:g} m, {body}"]
+    if v.flexible_modes:
+        from .vehicle import build_vehicle
+
+        f1 = build_vehicle(v).carbody.frequencies_hz[0]
+        if v.carbody_segments:
+            lines.append(f"  {len(v.carbody_segments)} segments (FE modes): mass centre {v.carbody_mass_centre:.4g} m, "
+                         f"pitch inertia {v.pitch_inertia:.4g} kg m^2; first free-free bending {f1:.3f} Hz")
+        elif v.carbody_modes is not None:
+            lines.append(f"  {v.flexible_modes} imported modes from {Path(v.carbody_modes.file).name}: first "
+                         f"{f1:.3f} Hz")
+        else:
+            lines.append(f"  EI = {v.carbody_bending_stiffness:.4g} N m^2: first free-free bending {f1:.3f} Hz")
+    lines.append(
+        f"  bogies at L/2 +- {v.bogie_half_distance:g} m, wheelbase {2 * v.wheelbase_half:g} m; "
+        f"k_p {v.primary_stiffness:.4g} N/m, k_s {v.secondary_stiffness:.4g} N/m"
+    )
+    for k, e in enumerate(v.equipment):
+        mount = "rigid mount" if e.rigid else f"k {e.mount_stiffness:.4g} N/m, c {e.mount_damping:.4g} N s/m"
+        if e.rigid_body:
+            mount = (f"a rigid body (pitch inertia {e.pitch_inertia:g} kg m^2) on {len(e.mounts)} mounts at "
+                     + ", ".join(f"{x:g}" for x in e.mounts) + f" m, each {mount}")
+        if e.frequency is not None:
+            mount += f" (f_e {e.frequency:g} Hz, zeta {e.damping_ratio or 0:g})"
+        lines.append(f"  equipment {k + 1}: {e.mass:g} kg at {e.position:g} m, {mount}")
+    for k, fl in enumerate(v.wheel_flats):
+        lines.append(f"  wheel flat {k + 1}: wheelset {fl.wheelset}, {fl.depth * 1e3:g} mm deep, {fl.length * 1e3:g} mm "
+                     f"long, first at {fl.first:g} m, then every {fl.circumference:.4g} m (R {fl.wheel_radius:g} m)")
+    p0 = static_wheel_loads(v, s.run.gravity)
+    lines.append("  static wheel loads: " + ", ".join(f"{p / 1e3:.2f}" for p in p0) + " kN")
+    if c.model == "linear":
+        kh = linear_stiffness(p0, c.hertz_constant)
+        lines.append("  contact stiffness K_H: " + ", ".join(f"{k:.4g}" for k in kh) + " N/m")
+    return lines
+
+
+def _track_lines(s: Scenario) -> list[str]:
+    """The track: DSM (bays, the window, sections, voids, decks with their frequencies) or
+    rigid."""
+    t = s.track
+    if t.model != "dsm":
+        return [f"track: rigid, {t.length:g} m"]
+    from .window import choose_window
+
+    lines = [
+        f"track: DSM, {t.rail_length:g} m ({t.n_bays} bays of {t.sleeper_spacing:g} m, "
+        f"{t.elements_per_bay} rail elements per bay), ballast shear {t.ballast_shear_stiffness:.4g} N/m",
+        f"  track.window = {t.window!r}: {choose_window(t, s.wheelset_lags).describe()}",
+    ]
+    for k, sec in enumerate(t.sections):
+        lo, hi = sec.reach
+        changes = ", ".join(f"{key} {getattr(t, key):.4g} -> {value:.4g}" for key, value in sec.changes.items())
+        lines.append(f"  section {k + 1}: {sec.start:g} .. {sec.end:g} m" + (f", ramps from {lo:g} and to {hi:g} m"
+                     if sec.ramp else "") + f": {changes}")
+    for k, vo in enumerate(t.voids):
+        first = t.nearest_sleeper(vo.position)
+        where = f"sleeper at {first * t.sleeper_spacing:g} m" if vo.count == 1 else (
+            f"{vo.count} sleepers at {first * t.sleeper_spacing:g} .. {(first + vo.count - 1) * t.sleeper_spacing:g} m")
+        lines.append(f"  void {k + 1}: {where}, gap {vo.gap * 1e3:g} mm")
+    if t.bridges:
+        from .track import deck_frequencies
+
+        for k, (br, f) in enumerate(zip(t.bridges, deck_frequencies(t))):
+            bare = ", ".join(f"{br.frequency_hz(i):.3f}" for i in (1, 2, 3))
+            lines.append(f"  deck {k + 1}: {br.start:g} .. {br.end:g} m (span {br.span:g} m), EI {br.bending_stiffness:.4g} "
+                         f"N m^2, {br.mass_per_length:g} kg/m per rail, damping {100 * br.damping_ratio:g} %: "
+                         f"first frequencies {', '.join(f'{x:.3f}' for x in f)} Hz with the track "
+                         f"({bare} Hz bare)")
+        lines.append("  bridge points: " + ", ".join(f"{x:g} m" for x in s.bridge_points))
+    return lines
+
+
+def _run_lines(s: Scenario) -> list[str]:
+    """The contact law, the run (speed, stretch, duration, time step, Newmark parameters)
+    and the irregularity."""
+    r, c = s.run, s.contact
+    lines = [f"contact: {c.model}, G = {c.hertz_constant:.4g} m/N^(2/3)"]
+    duration = r.n_steps * r.time_step
+    speed = f"{r.speed_ms * 3.6:g} km/h"
+    if r.acceleration:
+        speed = (f"{'braking' if r.acceleration < 0 else 'accelerating'} at {r.acceleration:g} m/s^2 from {speed} to "
+                 f"{r.speed_at(duration) * 3.6:.4g} km/h")
+    lines.append(
+        f"run: {speed} from {r.start:g} m to {r.end:g} m ({duration:.3g} s), dt = {r.time_step:g} s, "
+        f"{r.n_steps} steps, Newmark beta {r.newmark_beta:g} gamma {r.newmark_gamma:g}"
+    )
+    for k, irr in enumerate(s.irregularity):
+        desc = ", ".join(f"{key} {val}" for key, val in irr.model_dump().items() if key != "kind")
+        lines.append(f"irregularity {k + 1}: {irr.kind} ({desc})")
+    if not s.irregularity:
+        lines.append("irregularity: none (smooth rail)")
+    return lines
+
+
+def _output_lines(s: Scenario) -> list[str]:
+    """What the run keeps: points, variables, sleepers, the envelope."""
+    t = s.track
+    lines = [
+        "output: car body points " + ", ".join(f"{x:g}" for x in s.carbody_points) + " m; rail points "
+        + ", ".join(f"{x:g}" for x in s.rail_points) + f" m; every {s.output.every}; settle {s.output.settle:g} m"
+    ]
+    if s.output.variables is not None:
+        lines.append("  variables: " + (", ".join(s.kept_variables) or "none (summaries and comfort only)"))
+    if s.output.sleepers:
+        lines.append("  support forces at the sleepers at " + ", ".join(
+            f"{t.nearest_sleeper(x) * t.sleeper_spacing:g}" for x in s.output.sleepers) + " m")
+    if s.output.envelope is not False and t.model == "dsm":
+        from .model import envelope_range
+
+        k0, k1 = envelope_range(s)
+        lines.append(f"  envelope of rail displacement and support forces over {k0 * t.sleeper_spacing:g} .. "
+                     f"{k1 * t.sleeper_spacing:g} m ({k1 - k0 + 1} sleepers)")
+    return lines
+
+
+def result_lines(ds) -> list[str]:
+    """A run's figures as ``railvti run`` prints them after the run.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A result (:func:`railvti.simulate`, :func:`railvti.read_result`).
+
+    Returns
+    -------
+    list of str
+        The lines: steps and DOFs, the peaks (car body acceleration in m/s^2, contact force
+        in kN, rail and deck displacement in mm), loss of contact, voided sleepers, decks,
+        the envelope, warnings, and the comfort indices with their grades.
+    """
+    a = ds.attrs
+    rail = ", ".join(f"{u * 1e3:.4f} mm at {x:g} m" for u, x in
+                     zip(np.atleast_1d(a["max_rail_displacement"]), ds.rail_point.values))
+    lines = [
+        f"steps: {a['steps']} of {a['time_step']:g} s, {a['degrees_of_freedom']} DOFs"
+        + (f" (track: {a['track_window']})" if "track_window" in a else ""),
+        f"peak |car body centre acceleration|: {a['max_abs_carbody_centre_acceleration']:.5g} m/s^2",
+        f"contact force (per wheel): {a['min_contact_force'] / 1e3:.3f} .. {a['max_contact_force'] / 1e3:.3f} kN",
+        f"peak rail displacement: {rail}",
+    ]
+    if a.get("contact_tension_steps"):
+        lines.append(f"warning: linear contact in tension in {a['contact_tension_steps']} steps")
+    if a.get("contact_loss_steps"):
+        lines.append(f"note: a wheel lost contact in {a['contact_loss_steps']} steps")
+        if "wheel_contact_loss_steps" in ds:
+            lost = ds.wheel_contact_loss_steps.values
+            lines.append("  steps out of contact per wheelset: " + ", ".join(
+                f"{w}: {n}" for w, n in zip(ds.wheelset.values, lost) if n))
+    if "void_closed_steps" in ds:
+        lines.append("voided sleepers, steps bearing on the ballast: " + ", ".join(
+            f"{x:g} m: {n} of {a['steps']}" for x, n in zip(ds.void_sleeper.values, ds.void_closed_steps.values)))
+    if "max_bridge_displacement" in ds:
+        from .plot import DECK_ACCELERATION_LIMIT
+
+        for q, x in enumerate(ds.bridge_point.values):
+            lines.append(f"deck at {x:g} m: largest displacement {float(ds.max_bridge_displacement[q]) * 1e3:.4f} mm, "
+                         f"|acceleration| {float(ds.max_abs_bridge_acceleration[q]):.4f} m/s^2 (EN 1990 A2: "
+                         f"{DECK_ACCELERATION_LIMIT:g} ballasted), dynamic amplification {float(ds.bridge_daf[q]):.4f} (quasi-static "
+                         f"{float(ds.quasi_static_bridge_displacement[q]) * 1e3:.4f} mm)")
+    if "rail_displacement_max" in ds:
+        i = int(np.argmax(ds.rail_displacement_max.values))
+        j = int(np.argmax(ds.ballast_force_max.values))
+        lines.append(f"envelope: largest rail displacement {float(ds.rail_displacement_max[i]) * 1e3:.4f} mm at "
+                     f"{float(ds.envelope_node[i]):g} m, largest sleeper-ballast force "
+                     f"{float(ds.ballast_force_max[j]) / 1e3:.3f} kN at {float(ds.envelope_sleeper[j]):g} m")
+    if a.get("contact_unconverged_steps"):
+        lines.append(f"warning: the contact solve did not converge in {a['contact_unconverged_steps']} steps")
+    return lines + _comfort_lines(ds)
+
+
+def _comfort_lines(ds) -> list[str]:
+    """Each vehicle's and car body point's comfort indices with their grades (none if the
+    result has none)."""
+    if "sperling_wz" not in ds:
+        return []
+    from .comfort import iso2631_reaction, nmv_grade, sperling_grade
+
+    lines = []
+    for v in ds.vehicle.values:
+        for p in ds.carbody_point.values:
+            sel = dict(vehicle=v, carbody_point=p)
+            wz, awb, nmv = (float(ds[k].sel(sel)) for k in ("sperling_wz", "iso2631_awb", "en12299_nmvz"))
+            lines.append(f"comfort, vehicle {v} at {p:g} m: W_z {wz:.3f} ({sperling_grade(wz)}), "
+                         f"a_wb {awb:.4f} m/s^2 ({iso2631_reaction(awb)}), N_MV,z {nmv:.3f} ({nmv_grade(nmv)})")
+    if "comfort_notes" in ds.attrs:
+        lines.append(f"comfort note: {ds.attrs['comfort_notes']}")
+    return lines
