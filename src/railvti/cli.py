@@ -271,6 +271,11 @@ def _writable(out: str) -> str | None:
     return None
 
 
+def _compile_notice() -> None:
+    click.echo("compiling the stepping kernel for this kind of run (once on this machine: later runs load it "
+               "from numba's cache)", err=True)
+
+
 @main.command("run")
 @scenario_argument
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False), default=None,
@@ -285,6 +290,7 @@ def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) 
     from .budget import estimate
     from .integrate import RunawayError
     from .irregularity import ProfileError
+    from .kernel import compiling
     from .results import simulate
 
     path = _scenario_path(file, preset)
@@ -306,19 +312,20 @@ def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) 
     existed = Path(out).exists()
     previous = {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGTERM, signal.SIGHUP)}
     try:
-        if show:
-            with Progress(TextColumn("running"), BarColumn(), TextColumn("{task.fields[km]}"),
-                          TextColumn("{task.completed:,}/{task.total:,} steps"), TimeElapsedColumn(),
-                          TextColumn("ETA"), TimeRemainingColumn(), transient=True) as bar:
-                task = bar.add_task("run", total=n_steps, km=f"{km(0):.3f}/{km(n_steps):.3f} km")
+        with compiling(_compile_notice):
+            if show:
+                with Progress(TextColumn("running"), BarColumn(), TextColumn("{task.fields[km]}"),
+                              TextColumn("{task.completed:,}/{task.total:,} steps"), TimeElapsedColumn(),
+                              TextColumn("ETA"), TimeRemainingColumn(), transient=True) as bar:
+                    task = bar.add_task("run", total=n_steps, km=f"{km(0):.3f}/{km(n_steps):.3f} km")
 
-                def progress(steps: int, total: int) -> None:
-                    done[0] = steps
-                    bar.update(task, completed=steps, km=f"{km(steps):.3f}/{km(total):.3f} km")
+                    def progress(steps: int, total: int) -> None:
+                        done[0] = steps
+                        bar.update(task, completed=steps, km=f"{km(steps):.3f}/{km(total):.3f} km")
 
-                ds = simulate(scenario, out, progress=progress)
-        else:
-            ds = simulate(scenario, out, progress=lambda steps, total: done.__setitem__(0, steps))
+                    ds = simulate(scenario, out, progress=progress)
+            else:
+                ds = simulate(scenario, out, progress=lambda steps, total: done.__setitem__(0, steps))
     except (RunawayError, ProfileError) as exc:
         click.echo(f"error: {path}: {exc}", err=True)
         sys.exit(1)
