@@ -40,16 +40,28 @@ def scenario_argument(func):
     return click.argument("file", required=False, type=click.Path(dir_okay=False))(func)
 
 
-def _part_origins(path: str) -> list[str]:
-    """Where the scenario file's vehicle and track values come from (library parts)."""
+def _raw(path: str) -> dict:
+    """The scenario file's data as read (empty if it cannot be read)."""
     import tomllib
 
+    try:
+        return tomllib.loads(Path(path).read_text())
+    except (OSError, tomllib.TOMLDecodeError):
+        return {}
+
+
+def _part_origins(path: str) -> list[str]:
+    """Where the scenario file's vehicle and track values come from (library parts)."""
     from .scenario import part_origins
 
-    try:
-        return part_origins(tomllib.loads(Path(path).read_text()))
-    except (OSError, tomllib.TOMLDecodeError):
-        return []
+    return part_origins(_raw(path))
+
+
+def _time_step_origin(path: str) -> list[str]:
+    """The step a named ``run.time_step`` gave (empty for a number)."""
+    from .scenario import time_step_origin
+
+    return time_step_origin(_raw(path))
 
 
 def _load(path: str) -> Scenario:
@@ -136,7 +148,7 @@ def check(file: str | None, preset: str | None) -> None:
     est = estimate(scenario, in_memory=False)
     origins = _part_origins(file)
     for line in scenario_lines(scenario) + (["values from the library:"] + origins if origins else []) + \
-            _estimate_lines(est):
+            _time_step_origin(file) + _estimate_lines(est):
         click.echo(line)
     _refuse(file, scenario, est)
     click.echo(f"{file}: valid")
@@ -301,7 +313,7 @@ def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) 
         click.echo(f"error: cannot write the result file {out} (--output): {problem}", err=True)
         sys.exit(EXIT_INVALID)
     est = estimate(scenario, in_memory=False)
-    for line in _estimate_lines(est):
+    for line in _time_step_origin(path) + _estimate_lines(est):
         click.echo(line)
     _refuse(path, scenario, est, out)
     r = scenario.run
@@ -731,6 +743,7 @@ def sweep(file: str | None, preset: str | None, out_dir: str, workers: int | Non
 
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from .kernel import compiling
     from .sweep import SweepInterrupted, load_sweep, run_sweep
 
     try:
@@ -767,8 +780,9 @@ def sweep(file: str | None, preset: str | None, out_dir: str, workers: int | Non
             def progress(done: int, total: int, failed: int) -> None:
                 bar.update(task, completed=done, total=total, failed=failed)
 
-            result = run_sweep(sw, out_dir, workers=workers, progress=progress, dask_client=client,
-                               retry_failed=retry_failed, mode="spectral" if spectral else "time")
+            with compiling(_compile_notice):
+                result = run_sweep(sw, out_dir, workers=workers, progress=progress, dask_client=client,
+                                   retry_failed=retry_failed, mode="spectral" if spectral else "time")
     except SweepInterrupted as exc:
         click.echo(f"interrupted: {exc.finished} of {exc.total} cases finished and kept in {out_dir}; "
                    f"resume with: railvti sweep {again} -o {out_dir}", err=True)

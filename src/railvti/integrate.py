@@ -43,8 +43,8 @@ from . import kernel
 from .model import Excitation, Model, Train, assemble, build_train, settle_step, step_positions
 from .scenario import Scenario
 
-__all__ = ["Train", "build_train", "RawRun", "RunStats", "newmark", "run", "RunawayError", "irregularity_on_steps",
-           "CHUNK_STEPS"]
+__all__ = ["Train", "build_train", "RawRun", "RunStats", "newmark", "run", "prepare", "RunawayError",
+           "irregularity_on_steps", "CHUNK_STEPS"]
 
 #: Seconds of stepping per call of the compiled loop (outputs, progress and Ctrl-C are
 #: handled between calls), and the bounds on the steps per call.
@@ -296,6 +296,20 @@ class _Stepper:
         self.state = kernel.StateRecord(np.zeros((k, size)), np.zeros((k, size))) if self.keep_state else None
         return kept
 
+    def _loop_args(self, n0: int, start: int, n1: int, rt: np.ndarray) -> tuple:
+        """The arguments of :func:`railvti.kernel.steps` for steps ``start + 1 .. n1`` of the chunk from ``n0``."""
+        rec = kernel.Recorders(self.summary, self.kept, self.rail)
+        return (n0, start, n1, rt, self.scheme, self.track, self.train, self.solve, rec, self.supports,
+                self.sleepers, self.bridge, self.state)
+
+    def compile(self) -> None:
+        """Compile the loop for this run's bundles (or load it from numba's cache), without stepping."""
+        import numba
+
+        self._chunk_buffers(0, 1)
+        args = self._loop_args(0, 0, 1, np.zeros((1, self.train.wheels.lags.size)))
+        kernel.steps.compile(tuple(numba.typeof(a) for a in args))
+
     def advance(self, n0: int, n1: int, rt: np.ndarray) -> dict:
         """Steps ``n0 + 1 .. n1`` (``rt``: r~ under each wheel at each), rebuilding the
         stretch wherever the window's matrices change; the chunk's rows by output.
@@ -304,9 +318,7 @@ class _Stepper:
         kept = self._chunk_buffers(n0, n1)
         start = n0
         while True:
-            rec = kernel.Recorders(self.summary, self.kept, self.rail)
-            fail, stop = kernel.steps(n0, start, n1, rt, self.scheme, self.track, self.train, self.solve, rec,
-                                      self.supports, self.sleepers, self.bridge, self.state)
+            fail, stop = kernel.steps(*self._loop_args(n0, start, n1, rt))
             if stop < 0:
                 break
             # the window has reached a place where its matrices change: build them there
@@ -358,6 +370,13 @@ def _supports(model: Model, n_dof: int) -> kernel.Supports:
                            np.zeros((nvd, 2), dtype=np.int64), -np.ones(nvd, dtype=np.int64), status, mu, inside,
                            z_int(), z_int(), z_int(), np.zeros(1, dtype=np.int64), np.zeros((nw, nvd)),
                            np.zeros((nvd, nvd)), np.zeros(nvd), np.zeros(nvd), z_int())
+
+
+def prepare(scenario: Scenario) -> None:
+    """Compile the stepping loop for runs of ``scenario``'s kind (or load it from numba's
+    cache) without running it: a parent process does this before its workers start, so
+    that they find it compiled instead of each compiling it."""
+    _Stepper(assemble(scenario), False, 1.0).compile()
 
 
 def _chunk_steps(model: Model) -> int:

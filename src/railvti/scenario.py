@@ -906,6 +906,8 @@ def _describe(err: dict, data: Any) -> tuple[str, str]:
                 "string_type": "a string", "tuple_type": "a list", "list_type": "a list",
                 "model_type": "a table", "dict_type": "a table", "model_attributes_type": "a table",
                 "bool_type": "true or false"}[typ]
+        if loc == ("run", "time_step"):
+            want += " (s) or one of " + ", ".join(repr(n) for n in TIME_STEP_NAMES)
         return _path(loc), f"must be {want} (got {type(value).__name__} {value!r})"
     if typ == "finite_number":
         return _path(loc), f"must be a finite number (got {value!r})"
@@ -1412,6 +1414,87 @@ def part_origins(data: dict) -> list[str]:
     return lines
 
 
+def _validated(data: dict, source: str) -> Scenario:
+    """The keys' types and bounds (a named ``run.time_step`` stands for 1 s here), or a
+    ScenarioError listing every problem."""
+    if named_time_step(data):
+        data = {**data, "run": {**data["run"], "time_step": 1.0}}
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        problems = []
+        for err in exc.errors():
+            p = _describe(err, data)
+            if p not in problems:
+                problems.append(p)
+        raise ScenarioError(source, problems) from None
+
+
+#: The named time steps ``run.time_step`` may give instead of a number (s).
+TIME_STEP_NAMES = ("comfort",)
+#: Hz: the top of the ride-comfort band (EN 12299's and ISO 2631's weightings, 0.5-80 Hz).
+COMFORT_BAND_TOP = 80.0
+
+
+def named_time_step(data: dict) -> str | None:
+    """The name of ``run.time_step`` in scenario data as read (``"comfort"``), or None."""
+    run = data.get("run") if isinstance(data, dict) else None
+    step = run.get("time_step") if isinstance(run, dict) else None
+    return step if isinstance(step, str) and step in TIME_STEP_NAMES else None
+
+
+def comfort_time_step(s: Scenario) -> float:
+    """The ``"comfort"`` time step of ``s`` (s): the largest of 1, 2 or 5 x 10^k s with six
+    steps a period at the top of the comfort band (80 Hz), five a wavelength of the shortest
+    irregularity (a PSD's ``wavelength_min``, a harmonic's wavelength, a dip's, joint's or
+    wheel flat's length, twice a measured profile's spacing) and at most one rail element a
+    step, at the run's highest speed (long-runs.md, "How short can the five-minute run be?")."""
+    r, t = s.run, s.track
+    v = r.speed_ms
+    if r.acceleration > 0:
+        v = math.sqrt(v * v + 2.0 * r.acceleration * (r.end - r.start))
+    limit = 1.0 / (6.0 * COMFORT_BAND_TOP)
+    lengths = [f.length for veh in s.vehicles for f in veh.wheel_flats]
+    for irr in s.irregularity:
+        if irr.kind == "psd":
+            lengths.append(irr.wavelength_min)
+        elif irr.kind == "harmonic":
+            lengths.append(irr.wavelength)
+        elif irr.kind in ("cosine_dip", "dipped_joint"):
+            lengths.append(irr.length)
+        else:
+            from .irregularity import ProfileError, read_profile_csv
+
+            try:
+                x = sorted(float(xi) for xi in read_profile_csv(irr.file)[0])
+            except ProfileError:
+                continue  # reported by the profile's own check
+            if len(x) > 1:
+                lengths.append(2.0 * min(b - a for a, b in zip(x, x[1:])))
+    if lengths:
+        limit = min(limit, min(lengths) / (5.0 * v))
+    if t.model == "dsm":
+        limit = min(limit, t.sleeper_spacing / t.elements_per_bay / v)
+    k = math.floor(math.log10(limit))
+    return max(m * 10.0**k for m in (1.0, 2.0, 5.0) if m * 10.0**k <= limit * (1 + 1e-12))
+
+
+def time_step_origin(data: dict) -> list[str]:
+    """A line saying which time step a named ``run.time_step`` gave, for scenario data as
+    read; empty when the step is a number."""
+    name = named_time_step(data)
+    if name is None:
+        return []
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ScenarioWarning)
+            dt = scenario_from_dict(data).run.time_step
+    except ScenarioError:
+        return []
+    return [f"  run.time_step {name!r}: {dt:g} s (the car body's comfort band to {COMFORT_BAND_TOP:g} Hz; it does "
+            "not resolve the contact force's peaks or the track above the band: docs/long-runs.md)"]
+
+
 def scenario_from_dict(data: dict, source: str = "<dict>", base_dir: str | Path | None = None) -> Scenario:
     """Validate scenario data (as read from TOML) and return a :class:`Scenario`.
 
@@ -1435,15 +1518,11 @@ def scenario_from_dict(data: dict, source: str = "<dict>", base_dir: str | Path 
     if problems:
         raise ScenarioError(source, problems)
     data = _resolve_files(data, Path(base_dir) if base_dir is not None else Path.cwd())
-    try:
-        scenario = Scenario.model_validate(data)
-    except ValidationError as exc:
-        problems = []
-        for err in exc.errors():
-            p = _describe(err, data)
-            if p not in problems:
-                problems.append(p)
-        raise ScenarioError(source, problems) from None
+    scenario = _validated(data, source)
+    if named_time_step(data):
+        data = copy.deepcopy(data)
+        data["run"]["time_step"] = comfort_time_step(scenario)
+        scenario = _validated(data, source)
     problems = _semantic_problems(scenario)
     if problems:
         raise ScenarioError(source, problems)

@@ -835,6 +835,18 @@ def _plan(sweep: Sweep, out_dir: Path, mode: str, retry_failed: bool) -> _Plan:
     return _Plan(out_dir, mode, distinct, todo, failed)
 
 
+def _prepare_kernel(scenario: Scenario) -> None:
+    """Compile the stepping loop for the first case's kind here, before the local workers
+    start: they then find it compiled (forked) or cached instead of each compiling it.  A
+    case that cannot even be assembled fails in its worker, with its record."""
+    from .integrate import prepare
+
+    try:
+        prepare(scenario)
+    except Exception:  # noqa: BLE001 - reported by the case's own run
+        pass
+
+
 def _open_executor(plan: _Plan, executor: cf.Executor | None, workers: int | None,
                    dask_client=None) -> tuple[cf.Executor | None, cf.ProcessPoolExecutor | None]:
     """The executor to run ``plan`` on (the given one, the dask client's, this process or a
@@ -1017,6 +1029,8 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = 
     plan = _plan(sweep, Path(out_dir), mode, retry_failed)
     if progress:
         progress(plan.reused, plan.total, plan.failed)
+    if mode == "time" and plan.todo and dask_client is None:
+        _prepare_kernel(plan.todo[0].scenario)
     executor, own_pool = _open_executor(plan, executor, workers, dask_client)
     execution = _Execution(plan, executor, dask_client, progress)
     try:

@@ -1,0 +1,106 @@
+"""The named time step ``run.time_step = "comfort"`` (docs/long-runs.md, "How short can the
+five-minute run be?"): its rule against the numbers worked out by hand, its errors and
+reports, and the comfort indices it gives against the fine step of the same run."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+import tomli_w
+from click.testing import CliRunner
+
+import railvti
+from railvti.cli import main
+from railvti.presets import preset_path
+from railvti.scenario import ScenarioError
+
+
+@pytest.fixture(scope="module")
+def comfort_preset() -> dict:
+    return railvti.load_scenario(preset_path("en12299-300")).to_dict()
+
+
+def with_step(d: dict, step="comfort", **changes) -> railvti.Scenario:
+    d = copy.deepcopy(d)
+    d["run"]["time_step"] = step
+    for table, values in changes.items():
+        if isinstance(values, dict):
+            d[table].update(values)
+        else:
+            d[table] = values
+    return railvti.scenario_from_dict(d, source="test.toml")
+
+
+def test_the_rule_by_hand(comfort_preset, tmp_path):
+    """300 km/h over German low 1-120 m, 0.3 m elements: six steps of 80 Hz (2.08 ms) is the
+    smallest limit (a 1 m wavelength wants 2.4 ms, an element 3.6 ms): 2 ms.  A 0.6 m dipped
+    joint wants 0.6 / (5 x 83.3) = 1.44 ms: 1 ms; a 5 cm wheel flat 0.12 ms: 0.1 ms.  At
+    100 km/h with one rail element of 0.6 m per bay the 80 Hz limit holds (2 ms); a train
+    accelerating from 100 to 300 km/h takes the highest speed.  A measured profile sampled
+    every 0.25 m holds wavelengths down to 0.5 m: 0.5 / (5 x 83.3) = 1.2 ms: 1 ms."""
+    d = comfort_preset
+    assert with_step(d).run.time_step == 2e-3
+    joint = [*d["irregularity"], dict(kind="dipped_joint", position=500.3, angle=0.01, length=0.6)]
+    assert with_step(d, irregularity=joint).run.time_step == 1e-3
+    flat = copy.deepcopy(d["vehicles"])
+    flat[0]["wheel_flats"] = [dict(wheelset=1, depth=0.001, length=0.05, wheel_radius=0.46, first=300.0)]
+    assert with_step(d, vehicles=flat).run.time_step == pytest.approx(1e-4, rel=1e-12)
+    slow = with_step(d, run=dict(speed_kmh=100.0, end=2000.0), track=dict(elements_per_bay=1))
+    assert slow.run.time_step == 2e-3
+    v0, v1, length = 100 / 3.6, 300 / 3.6, 2000.0
+    acc = with_step(d, run=dict(speed_kmh=100.0, end=40.0 + length, acceleration=(v1**2 - v0**2) / (2 * length)),
+                    irregularity=[dict(kind="harmonic", amplitude=1e-3, wavelength=0.6, start=100.0, end=100.6)])
+    assert acc.run.time_step == 1e-3  # 0.6 / (5 v1) = 1.44 ms (at v0 it would be 4.3 ms: 2 ms)
+    x = np.arange(0.0, 26000.0, 0.25)
+    np.savetxt(tmp_path / "profile.csv", np.column_stack([x, 1e-3 * np.sin(x / 7.0)]), delimiter=",",
+               header="x,r", comments="")
+    d2 = copy.deepcopy(d)
+    d2["run"]["time_step"] = "comfort"
+    d2["irregularity"] = [dict(kind="profile", file="profile.csv")]
+    assert railvti.scenario_from_dict(d2, base_dir=tmp_path).run.time_step == 1e-3
+
+
+def test_the_stored_scenario_holds_the_number(comfort_preset):
+    sc = with_step(comfort_preset)
+    assert sc.to_dict()["run"]["time_step"] == 2e-3
+    assert railvti.scenario_from_dict(sc.to_dict()).run.n_steps == sc.run.n_steps == 151560
+
+
+def test_an_unknown_name_is_an_error_naming_the_key(comfort_preset):
+    with pytest.raises(ScenarioError) as err:
+        with_step(comfort_preset, step="fast")
+    assert "run.time_step: must be a number (s) or one of 'comfort' (got str 'fast')" in str(err.value)
+
+
+def test_check_and_run_say_which_step_the_name_gave(comfort_preset, tmp_path):
+    d = copy.deepcopy(comfort_preset)
+    d["run"].update(time_step="comfort", end=600.0)
+    path = tmp_path / "comfort.toml"
+    path.write_text(tomli_w.dumps(d))
+    for args in (["check", str(path)], ["run", str(path), "-o", str(tmp_path / "out.nc"), "--quiet"]):
+        res = CliRunner().invoke(main, args)
+        assert res.exit_code == 0, res.output
+        assert "run.time_step 'comfort': 0.002 s (the car body's comfort band to 80 Hz" in res.output
+    plain = tmp_path / "plain.toml"
+    d["run"]["time_step"] = 2e-3
+    plain.write_text(tomli_w.dumps(d))
+    assert "run.time_step" not in CliRunner().invoke(main, ["check", str(plain)]).output
+
+
+def test_the_comfort_step_gives_the_fine_steps_comfort_indices(comfort_preset):
+    """The preset on 1.5 km (about 15 s of record after settle): the comfort step (2 ms)
+    against the preset's own 0.2 ms, at the car body centre and above the bogies: W_z,
+    a_wb and the (indicative) N_MV,z within 1 %, as the five-minute table in long-runs.md
+    finds for the whole record (within 0.13 %)."""
+    d = copy.deepcopy(comfort_preset)
+    d["track"]["length"] = 1500.0
+    d["run"]["end"] = 1480.0
+    d["output"].update(rail_points=[750.3], variables=["carbody_acceleration"], every=10)
+    fine = railvti.simulate(railvti.scenario_from_dict(d, source="fine"))
+    d["run"]["time_step"] = "comfort"
+    coarse = railvti.simulate(railvti.scenario_from_dict(d, source="comfort"))
+    assert coarse.attrs["time_step"] == 2e-3 and fine.attrs["time_step"] == 2e-4
+    for name in ("sperling_wz", "iso2631_awb", "en12299_nmvz"):
+        np.testing.assert_allclose(coarse[name].values, fine[name].values, rtol=1e-2, err_msg=name)
