@@ -7,7 +7,8 @@ times on a shared machine vary by 20 %) (``railvti run``, the result streamed to
 so that its peak RSS is its own.  Shorter lines are the preset's cut to the given length
 (the run ends 20 m before the line's end); from 25 km the preset itself runs (25.32 km:
 five minutes after settle).  The window is the preset's (``"auto"``); ``--whole-line`` models the whole line instead, to show the
-growth a whole-line model has.
+growth a whole-line model has.  With 1.2, 4.8 and 25 km among the lengths it prints the
+marginal cost per km of the line, from 1.2 to 4.8 km and from 4.8 to 25 km.
 
     python3 benchmarks/bench_long.py [--lengths 1.2 2.4 4.8 25] [--whole-line]
 """
@@ -60,7 +61,7 @@ def run_one(path: Path) -> dict:
     full = "indicative" not in proc.stdout
     out.unlink(missing_ok=True)
     return dict(wall=wall, steps=steps, dofs=dofs, rss=rss_kb / 1024, nmv=float(nmv.group(1)) if nmv else float("nan"),
-                full=full)
+                full=full, km=railvti.load_scenario(path).track.length / 1e3)
 
 
 def main() -> None:
@@ -83,6 +84,11 @@ def main() -> None:
         print(f"{km:8.1f} {r['steps']:10,d} {r['dofs']:6d} {r['wall']:8.1f} {r['wall'] / r['steps'] * 1e6:8.1f} "
               f"{r['steps'] / r['wall']:9,.0f} {r['rss']:12.0f} {r['nmv']:7.3f}{'' if r['full'] else ' (indicative)'}")
     by = dict(rows)
+    if {1.2, 4.8, 25.0} <= by.keys():
+        short = (by[4.8]["wall"] - by[1.2]["wall"]) / (by[4.8]["km"] - by[1.2]["km"])
+        long = (by[25.0]["wall"] - by[4.8]["wall"]) / (by[25.0]["km"] - by[4.8]["km"])
+        print(f"marginal cost per km: {short:.2f} s from 1.2 to 4.8 km, {long:.2f} s from 4.8 to "
+              f"{by[25.0]['km']:.2f} km (ratio {long / short:.2f})")
     if {1.2, 2.4, 4.8} <= by.keys():
         a = by[2.4]["wall"] - by[1.2]["wall"]
         b = by[4.8]["wall"] - by[2.4]["wall"]
