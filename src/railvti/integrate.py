@@ -29,6 +29,10 @@ on the line.  With the whole line modelled the stretch never moves.
 
 Outputs leave the loop in chunks of steps (a recorder streams them, ``railvti.recorder``);
 the summaries and the comfort record use every step after ``settle``.
+
+This module is the driver: it builds the compiled loop's bundles from the model
+(``railvti.kernel``, whose parts do the step), hands it a chunk of steps at a time and
+rebuilds the modelled stretch where the window's matrices change.
 """
 
 from __future__ import annotations

@@ -23,8 +23,8 @@ bundle                  holds                                            parts
 :class:`Supports`       the unilateral supports (voids) and their state  :func:`supports_on_stretch`,
                                                                          :func:`support_terms`
 :class:`Summary`        summaries and counters over the run              :func:`record_summary`
-:class:`Kept`,          a chunk's kept steps and comfort record; rail    :func:`record` and one
-:class:`RailPoints`,    points; bridge points; followed sleepers and     part per recorder
+:class:`Kept`,          a chunk's kept steps and comfort record; rail    one ``record_*`` part
+:class:`RailPoints`,    points; bridge points; followed sleepers and     per recorder
 :class:`BridgePoints`,  the envelope; the full state
 :class:`SleeperSet`,
 :class:`StateRecord`
@@ -34,15 +34,14 @@ The loop is only the sequence of the parts; every part changes its bundles' arra
 place and none allocates.  A bundle that a run does not need (no voids, no followed
 sleepers, no bridge points, no kept state) is passed as ``None``: numba prunes the
 branches that use it, so a run compiles only the parts it uses.  A new output is a
-recorder bundle and a part called from :func:`record`; a new kind of unilateral support is
-a field of :class:`Supports` and its law in :func:`support_row` and :func:`count_closed`;
-neither touches the loop's signature (``docs/architecture.md``).
+recorder bundle and a ``record_*`` part called at the end of the loop's step; a new kind
+of unilateral support is a field of :class:`Supports` and its law in :func:`support_row`
+and :func:`count_closed`; neither changes the loop's signature (``docs/architecture.md``).
 
 Compiling: the parts are compiled without NRT (they allocate nothing) and without Python
-wrappers (only the loop is called from Python), with numpy's
-error model (a division by zero gives inf, which the runaway check catches); these choices
-and passing each part only the small bundles it reads keep the first run's compilation
-short.  All compiled code of the kernel lives in this one module on purpose: numba's cache
+wrappers (only the loop is called from Python), with numpy's error model (a division by
+zero gives inf, which the runaway check catches); these choices and passing each part only
+the small bundles (or arrays) it reads keep the first run's compilation short.  All compiled code of the kernel lives in this one module on purpose: numba's cache
 (``cache=True``) notices changes to a function's own file only, so a part kept in another
 module could leave a stale compiled loop behind after an edit.
 """
@@ -444,24 +443,24 @@ def vehicle_response(veh, vm, con):
 
 
 @numba.njit(**_PART)
-def contact_compliance(r_step, veh, vm, st, tm, wh, cols, con, on_track):
+def contact_compliance(r_step, H, wheel_dof, x, node_dof, b, wh, cols, con, on_track):
     """The free compression ``dstar`` of each wheel (``r_step``: r~ under each wheel this
     step) and the compliance ``W`` between wheels: the vehicles' ``H`` and the track's
     ``N_s^T A_t^-1 N_r``, from the cached columns under wheel r."""
     nw = con.lam.shape[0]
     ring, span, Ns, slot = cols.ring, cols.span, wh.Ns, wh.slot
     for s in range(nw):
-        d = vm.x[veh.wheel_dof[s]] - r_step[s]
+        d = x[wheel_dof[s]] - r_step[s]
         if on_track:
             for j in range(4):
                 sl, c = slot[s, j // 2], j % 2
-                d -= Ns[s, j] * dot_range(ring[s, sl, c], tm.b, span[s, sl, c, 0], span[s, sl, c, 1])
+                d -= Ns[s, j] * dot_range(ring[s, sl, c], b, span[s, sl, c, 0], span[s, sl, c, 1])
         con.dstar[s] = d
         for r in range(nw):
-            w = veh.H[veh.wheel_dof[s], r]
+            w = H[wheel_dof[s], r]
             if on_track:
                 for j in range(4):
-                    dof = st.node_dof[wh.el[s] + j // 2] + j % 2
+                    dof = node_dof[wh.el[s] + j // 2] + j % 2
                     gj = 0.0
                     for k in range(4):
                         gj += Ns[r, k] * ring[r, slot[r, k // 2], k % 2, dof]
@@ -905,34 +904,6 @@ def record_state(row, tm, vm, sr):
         sr.V[row, nt + i] = vm.V[i]
 
 
-@numba.njit(**_PART)
-def record(n, j_step, st, win, tm, vm, con, rec, sup, ss, bp, sr):
-    """Every recorder's part of step ``n`` (``j_step`` within the chunk)."""
-    sm, kp = rec.summary, rec.kept
-    record_contact_loss(con, sm)
-    if sup is not None:
-        count_closed(st, win, tm, sup)
-    for c in range(kp.comfort_rows.shape[0]):
-        kp.comfort[j_step, c] = vehicle_row(kp.P, kp.comfort_rows[c], vm.A)
-    counted = n >= sm.n_settle
-    row = n // kp.every - kp.k_first if n % kp.every == 0 else -1
-    if counted or row >= 0:
-        record_rail(row, counted, st, win, tm, rec.rail)
-        if bp is not None:
-            record_bridge(row, counted, st, win, tm, bp)
-    if counted:
-        record_summary(vm, con, sm, kp.P)
-        if ss is not None:
-            if ss.n_env > 0 and tm.D.shape[0] > 0:
-                record_envelope(st, win, tm, ss, sup)
-    if row >= 0:
-        record_kept(row, vm, con, kp)
-        if ss is not None:
-            record_sleepers(row, st, win, tm, ss, sup)
-        if sr is not None:
-            record_state(row, tm, vm, sr)
-
-
 # --------------------------------------------------------------------------- the loop
 
 
@@ -949,7 +920,8 @@ def steps(n_first, n_start, n_last, rt, sch, track, train, solve, rec, sup, ss, 
     con, nt_ = solve
     on_track = tm.D.shape[0] > 0
     moving = win.n_bays < win.line_bays
-    counts = rec.summary.counts
+    sm, kp = rec.summary, rec.kept
+    counts = sm.counts
     for n in range(n_start + 1, n_last + 1):
         j_step = n - n_first - 1
         tn = sch.dt * n
@@ -965,7 +937,7 @@ def steps(n_first, n_start, n_last, rt, sch, track, train, solve, rec, sup, ss, 
             if sup is not None:
                 supports_on_stretch(st, win, sup, counts)
         vehicle_load(sch, veh, vm)
-        contact_compliance(rt[j_step], veh, vm, st, tm, wh, cols, con, on_track)
+        contact_compliance(rt[j_step], veh.H, veh.wheel_dof, vm.x, st.node_dof, tm.b, wh, cols, con, on_track)
         if sup is not None:
             support_terms(sch, st, tm, wh, sup)
         solve_contacts(sch.a1, con, nt_, sup, counts)
@@ -976,7 +948,29 @@ def steps(n_first, n_start, n_last, rt, sch, track, train, solve, rec, sup, ss, 
         newmark_update(sch, vm)
         if not within(vm.D, sch.max_disp) or (n % TRACK_CHECK == 0 and not within(tm.D, sch.max_disp)):
             return n, -1
-        record(n, j_step, st, win, tm, vm, con, rec, sup, ss, bp, sr)
+        # --- the recorders
+        record_contact_loss(con, sm)
+        if sup is not None:
+            count_closed(st, win, tm, sup)
+        for c in range(kp.comfort_rows.shape[0]):
+            kp.comfort[j_step, c] = vehicle_row(kp.P, kp.comfort_rows[c], vm.A)
+        counted = n >= sm.n_settle
+        row = n // kp.every - kp.k_first if n % kp.every == 0 else -1
+        if counted or row >= 0:
+            record_rail(row, counted, st, win, tm, rec.rail)
+            if bp is not None:
+                record_bridge(row, counted, st, win, tm, bp)
+        if counted:
+            record_summary(vm, con, sm, kp.P)
+            if ss is not None:
+                if ss.n_env > 0 and on_track:
+                    record_envelope(st, win, tm, ss, sup)
+        if row >= 0:
+            record_kept(row, vm, con, kp)
+            if ss is not None:
+                record_sleepers(row, st, win, tm, ss, sup)
+            if sr is not None:
+                record_state(row, tm, vm, sr)
     return -1, -1
 
 
