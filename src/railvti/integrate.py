@@ -44,7 +44,7 @@ import numpy as np
 import scipy.linalg
 
 from . import kernel
-from .model import Excitation, Model, Train, assemble, build_train, settle_step, step_positions
+from .model import CONTACT_HERTZ, Excitation, Model, Train, assemble, build_train, settle_step, step_positions
 from .scenario import Scenario
 
 __all__ = ["Train", "build_train", "RawRun", "RunStats", "newmark", "run", "prepare", "RunawayError",
@@ -201,10 +201,11 @@ class _Stepper:
                           np.zeros((nw, 2), dtype=np.int64)))
         vd = model.voids
         n = nw + vd.size
+        hertz = kernel.Hertz(float(sc.contact.hertz_constant)) if model.contact_mode == CONTACT_HERTZ else None
         self.solve = kernel.ContactSolve(
-            kernel.Contact(int(model.contact_mode), model.contact_stiffness, float(sc.contact.hertz_constant),
-                           model.static_compression, model.static_load.copy(), np.zeros((nw, nw)), np.zeros(nw)),
-            kernel.Newton(np.zeros((n, n)), np.zeros(n), np.zeros(n), np.zeros((n, n + 1))))
+            kernel.Contact(int(model.contact_mode), model.contact_stiffness, model.static_compression,
+                           model.static_load.copy(), np.zeros((nw, nw)), np.zeros(nw)),
+            kernel.Newton(np.zeros((n, n)), np.zeros(n), np.zeros(n), np.zeros((n, n + 1))), hertz)
         nt = model.track.n_dof
         epb = model.track.track.elements_per_bay if nt else 1
         self.ring_nodes = epb * max(1, math.ceil(r.max_speed * dt / model.window.sleeper_spacing)) + 2 if nt else 1

@@ -19,6 +19,7 @@ bundle                  holds                                            parts
 :class:`Wheels`         where each wheel is on the stretch               :func:`wheels_on_stretch`
 :class:`Contact`        the contact law and forces, the compliance       :func:`contact_compliance`,
                         between the wheels                               :func:`solve_contacts`
+:class:`Hertz`          the Hertz law's constant (None for the others)   :func:`hertz_contacts`
 :class:`Newton`         the small systems of one step's contact solve    :func:`solve_small`
 :class:`Supports`       the unilateral supports (voids) and their state  :func:`supports_on_stretch`,
                                                                          :func:`support_terms`
@@ -57,7 +58,7 @@ import numba
 import numpy as np
 
 __all__ = ["Scheme", "Stretch", "Window", "Motion", "Columns", "Vehicles", "Wheels", "Contact", "Newton", "Supports",
-           "Summary", "Kept", "RailPoints", "BridgePoints", "SleeperSet", "StateRecord", "Track", "Train",
+           "Hertz", "Summary", "Kept", "RailPoints", "BridgePoints", "SleeperSet", "StateRecord", "Track", "Train",
            "ContactSolve", "Recorders", "steps", "full_rows", "unit_factor", "compiling", "MAX_CONTACT_ITER",
            "TRACK_CHECK"]
 
@@ -86,9 +87,13 @@ Vehicles = namedtuple("Vehicles", "M C Ainv f0 wheel_dof H")
 #: Each wheelset's distance behind the leading one (m), and this step's Hermite vector,
 #: element and ring slots on the stretch.
 Wheels = namedtuple("Wheels", "lags Ns el slot")
-#: The contact law (mode 0 linear ``kh``, 1 Hertz ``G``, 2 prescribed), static compression, the
-#: contact forces ``lam`` (state), and this step's compliance ``W`` and free compression ``dstar``.
-Contact = namedtuple("Contact", "mode kh G delta0 lam W dstar")
+#: The contact law (mode 0 linear with stiffness ``kh``, 1 Hertz, 2 prescribed forces), static
+#: compression, the contact forces ``lam`` (state), and this step's compliance ``W`` and free
+#: compression ``dstar``.
+Contact = namedtuple("Contact", "mode kh delta0 lam W dstar")
+#: The Hertz law's constant ``G`` (m/N^(2/3)); the bundle is None for the other laws, whose
+#: runs then do not compile the Hertz solve.
+Hertz = namedtuple("Hertz", "G")
 #: Work of the contact solve: Newton's ``J``, ``R`` and ``step``, the elimination's ``work``.
 Newton = namedtuple("Newton", "J R step work")
 #: The line's unilateral supports (voids under sleepers): sleeper, gap, ballast k and c, the
@@ -127,7 +132,7 @@ StateRecord = namedtuple("StateRecord", "D V")
 #: The loop's groups of bundles.
 Track = namedtuple("Track", "stretch window motion columns")
 Train = namedtuple("Train", "vehicles motion wheels")
-ContactSolve = namedtuple("ContactSolve", "contact newton")
+ContactSolve = namedtuple("ContactSolve", "contact newton hertz")
 Recorders = namedtuple("Recorders", "summary kept rail")
 
 #: A cached column's entries below this fraction of its largest are left out of its dot
@@ -477,32 +482,33 @@ def hertz(dl, G):
 
 
 @numba.njit(**_PART)
-def solve_contacts(a1, con, nt_, sup, counts):
-    """The contact forces of the step (and the supports' corrections where any act)."""
+def solve_contacts(a1, con, nt_, hz, sup, counts):
+    """The contact forces of the step (and the supports' corrections where any act); ``hz``
+    is the Hertz law, None for the linear one."""
     if con.mode == 2:
         return  # prescribed (moving) forces: lam stays as given
     if sup is not None:
         if sup.na[0] > 0:
-            its = contacts_with_supports(a1, con, nt_, sup)
+            its = contacts_with_supports(a1, con, nt_, hz, sup)
             if its > counts[3]:
                 counts[3] = its
             if its > MAX_CONTACT_ITER:
                 counts[4] += 1
             return
     nw = con.lam.shape[0]
-    if con.mode == 0:
+    if hz is None:
         for s in range(nw):
             con.W[s, s] += 1.0 / con.kh[s]
             nt_.R[s] = con.dstar[s] + con.delta0[s]
         solve_small(con.W, nt_.R, nw, nt_.work, con.lam)
     else:
-        its = hertz_contacts(con, nt_)
+        its = hertz_contacts(con, nt_, hz)
         if its > counts[3]:
             counts[3] = its
 
 
 @numba.njit(**_PART)
-def hertz_contacts(con, nt_):
+def hertz_contacts(con, nt_, hz):
     """Newton on the Hertz contacts alone; the iterations taken, 0 if it did not converge."""
     nw = con.lam.shape[0]
     lam, step, J, R_ = con.lam, nt_.step, nt_.J, nt_.R
@@ -511,7 +517,7 @@ def hertz_contacts(con, nt_):
             dl = con.dstar[s] + con.delta0[s]
             for r in range(nw):
                 dl -= con.W[s, r] * lam[r]
-            f, kt = hertz(dl, con.G)
+            f, kt = hertz(dl, hz.G)
             R_[s] = lam[s] - f
             for r in range(nw):
                 J[s, r] = kt * con.W[s, r] + (1.0 if r == s else 0.0)
@@ -584,7 +590,7 @@ def support_terms(sch, st, tm, wh, sup):
 
 
 @numba.njit(**_PART)
-def contacts_with_supports(a1, con, nt_, sup):
+def contacts_with_supports(a1, con, nt_, hz, sup):
     """The contact forces ``lam`` (wheels) and the supports' corrections ``mu`` of one step.
 
     Wheel s: ``delta_s = dstar_s + delta0_s - W_s . lam - X_s . mu`` and ``lam_s = F(delta_s)``.
@@ -609,10 +615,10 @@ def contacts_with_supports(a1, con, nt_, sup):
                 dl -= con.W[s, r] * lam[r]
             for a in range(na):
                 dl -= X[s, a] * sup.mu[act[a]]
-            if con.mode == 0:
+            if hz is None:
                 f, kt = con.kh[s] * dl, con.kh[s]
             else:
-                f, kt = hertz(dl, con.G)
+                f, kt = hertz(dl, hz.G)
             R_[s] = lam[s] - f
             for r in range(nw):
                 J[s, r] = kt * con.W[s, r] + (1.0 if r == s else 0.0)
@@ -917,7 +923,7 @@ def steps(n_first, n_start, n_last, rt, sch, track, train, solve, rec, sup, ss, 
     because the window has reached ``k_stop`` (its matrices must change), each -1 if none."""
     st, win, tm, cols = track
     veh, vm, wh = train
-    con, nt_ = solve
+    con, nt_, hz = solve
     on_track = tm.D.shape[0] > 0
     moving = win.n_bays < win.line_bays
     sm, kp = rec.summary, rec.kept
@@ -940,7 +946,7 @@ def steps(n_first, n_start, n_last, rt, sch, track, train, solve, rec, sup, ss, 
         contact_compliance(rt[j_step], veh.H, veh.wheel_dof, vm.x, st.node_dof, tm.b, wh, cols, con, on_track)
         if sup is not None:
             support_terms(sch, st, tm, wh, sup)
-        solve_contacts(sch.a1, con, nt_, sup, counts)
+        solve_contacts(sch.a1, con, nt_, hz, sup, counts)
         if on_track:
             solve_track(st, tm, wh, con, sup)
         vehicle_response(veh, vm, con)
