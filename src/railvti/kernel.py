@@ -12,8 +12,8 @@ bundle                  holds                                            parts
                         ``A_t``, the first DOF of each rail node         :func:`solve_track`
 :class:`Window`         where the stretch stands (``k0``), its bays,     :func:`shift_window`
                         where the loop must stop
-:class:`Motion`         D, V, A of the track or the vehicles and the     :func:`newmark_predictor`,
-                        step's load vectors                              :func:`newmark_update`
+:class:`Motion`         D, V, A of the track or the vehicles and the     :func:`predictor`,
+                        step's load vectors                              :func:`update`
 :class:`Columns`        columns of ``A_t^-1`` under the wheels           :func:`wheels_on_stretch`
 :class:`Vehicles`       the train's M, C, ``A_v^-1``, its wheels' DOFs   :func:`vehicle_load`
 :class:`Wheels`         where each wheel is on the stretch               :func:`wheels_on_stretch`
@@ -291,21 +291,19 @@ def solve_small(A, b, n, work, x):
 
 # The element-wise Newmark loops run with fastmath (vectorised); they decide nothing, and a
 # state that is no longer finite is caught by within(), compiled without it.
+# They take arrays and numbers, not bundles: they are not inlined (their fastmath keeps
+# them apart), and a call that passes whole bundles costs a step about 1 %.
 @numba.njit(**_VECTOR_PART)
-def newmark_predictor(sch, m):
+def predictor(D, V, A, p, q, a0, a1, a2, a3, a4, a5):
     """``p = a0 D + a2 V + a3 A`` and ``q = a1 D + a4 V + a5 A`` (the M and C loads of a step)."""
-    a0, a1, a2, a3, a4, a5 = sch.a0, sch.a1, sch.a2, sch.a3, sch.a4, sch.a5
-    D, V, A, p, q = m.D, m.V, m.A, m.p, m.q
     for i in range(D.shape[0]):
         p[i] = a0 * D[i] + a2 * V[i] + a3 * A[i]
         q[i] = a1 * D[i] + a4 * V[i] + a5 * A[i]
 
 
 @numba.njit(**_VECTOR_PART)
-def newmark_update(sch, m):
-    """The Newmark update to the new displacement ``m.x``: acceleration, velocity, displacement."""
-    dt, gamma, a0, a2, a3 = sch.dt, sch.gamma, sch.a0, sch.a2, sch.a3
-    D, V, A, x = m.D, m.V, m.A, m.x
+def update(D, V, A, x, dt, gamma, a0, a2, a3):
+    """The Newmark update to the new displacement ``x``: acceleration, velocity, displacement."""
     for i in range(D.shape[0]):
         a_new = a0 * (x[i] - D[i]) - a2 * V[i] - a3 * A[i]
         V[i] += dt * ((1.0 - gamma) * A[i] + gamma * a_new)
@@ -357,7 +355,7 @@ def track_load(sch, st, tm):
     """``b = M p + C q``: the track's load of the step before the contact forces.  Its free
     response ``A_t^-1 b`` is needed only under the wheels and the supports, where it is
     (column of ``A_t^-1``) . b."""
-    newmark_predictor(sch, tm)
+    predictor(tm.D, tm.V, tm.A, tm.p, tm.q, sch.a0, sch.a1, sch.a2, sch.a3, sch.a4, sch.a5)
     b = tm.b
     for i in range(b.shape[0]):
         b[i] = 0.0
@@ -411,7 +409,7 @@ def solve_track(st, tm, wh, con, sup):
         for a in range(sup.na[0]):
             b[sup.wdof[a]] += sup.mu[sup.act[a]]
             b[sup.wdof[a] + 1] -= sup.mu[sup.act[a]]
-    chol_solve(st.fwd, st.bwd, st.s2inv, b, np.int64(0))  # not a literal: one compiled solve
+    chol_solve(st.fwd, st.bwd, st.s2inv, b, 0)  # a literal 0: its own compiled solve, 4 % faster
 
 
 # --------------------------------------------------------------------------- the vehicles
@@ -420,7 +418,7 @@ def solve_track(st, tm, wh, con, sup):
 @numba.njit(**_PART)
 def vehicle_load(sch, veh, vm):
     """The vehicles' free response ``x = A_v^-1 (M p + C q + f0)`` (before the contact forces)."""
-    newmark_predictor(sch, vm)
+    predictor(vm.D, vm.V, vm.A, vm.p, vm.q, sch.a0, sch.a1, sch.a2, sch.a3, sch.a4, sch.a5)
     nv = vm.D.shape[0]
     for i in range(nv):
         acc = veh.f0[i]
@@ -950,8 +948,8 @@ def steps(n_first, n_start, n_last, rt, sch, track, train, solve, rec, sup, ss, 
         if on_track:
             solve_track(st, tm, wh, con, sup)
         vehicle_response(veh, vm, con)
-        newmark_update(sch, tm)
-        newmark_update(sch, vm)
+        update(tm.D, tm.V, tm.A, tm.x, sch.dt, sch.gamma, sch.a0, sch.a2, sch.a3)
+        update(vm.D, vm.V, vm.A, vm.x, sch.dt, sch.gamma, sch.a0, sch.a2, sch.a3)
         if not within(vm.D, sch.max_disp) or (n % TRACK_CHECK == 0 and not within(tm.D, sch.max_disp)):
             return n, -1
         # --- the recorders
