@@ -10,7 +10,12 @@ five minutes after settle).  The window is the preset's (``"auto"``); ``--whole-
 growth a whole-line model has.  With 1.2, 4.8 and 25 km among the lengths it prints the
 marginal cost per km of the line, from 1.2 to 4.8 km and from 4.8 to 25 km.
 
-    python3 benchmarks/bench_long.py [--lengths 1.2 2.4 4.8 25] [--whole-line]
+``--random`` runs each length twice, on the uniform line and with random supports at every
+sleeper (:data:`RANDOM`: white pad stiffness, CoV 0.25; ballast and subgrade stiffness of
+one formation field, exponential over 5 m, CoV 0.3), and prints the two side by side with
+their ratio (track-life.md s.6.3: at most 1.3).
+
+    python3 benchmarks/bench_long.py [--lengths 1.2 2.4 4.8 25] [--whole-line] [--random]
 """
 
 from __future__ import annotations
@@ -30,8 +35,15 @@ import railvti
 from railvti.presets import preset_path
 
 
-def scenario_file(folder: Path, km: float, whole_line: bool) -> Path:
-    """The preset on a line of ``km`` (the preset itself, 25.32 km, from 25 km up)."""
+#: The random supports of ``--random``.
+RANDOM = [dict(key="pad_stiffness", cov=0.25, covariance="white", seed=11),
+          dict(key="ballast_stiffness", cov=0.3, correlation_length=5.0, seed=12, field="formation"),
+          dict(key="subgrade_stiffness", cov=0.3, correlation_length=5.0, seed=12, field="formation")]
+
+
+def scenario_file(folder: Path, km: float, whole_line: bool, random: bool = False) -> Path:
+    """The preset on a line of ``km`` (the preset itself, 25.32 km, from 25 km up), with the
+    random supports of :data:`RANDOM` when ``random``."""
     data = railvti.load_scenario(preset_path("en12299-300")).to_dict()
     ls = data["track"]["sleeper_spacing"]
     if km < 25.0:
@@ -40,7 +52,9 @@ def scenario_file(folder: Path, km: float, whole_line: bool) -> Path:
         data["run"]["end"] = length - 20.0
         data["output"]["rail_points"] = [round(length / 2 / ls) * ls + ls / 2]
     data["track"]["window"] = "none" if whole_line else "auto"
-    path = folder / f"line-{km:g}km.toml"
+    if random:
+        data["track"]["random"] = RANDOM
+    path = folder / f"line-{km:g}km{'-random' if random else ''}.toml"
     path.write_text(tomli_w.dumps(data))
     return path
 
@@ -69,7 +83,10 @@ def main() -> None:
     ap.add_argument("--lengths", type=float, nargs="+", default=[1.2, 2.4, 4.8, 25.0], help="line lengths, km")
     ap.add_argument("--whole-line", action="store_true", help='model the whole line (track.window = "none")')
     ap.add_argument("--repeat", type=int, default=2, help="runs per length; the fastest counts (default 2)")
+    ap.add_argument("--random", action="store_true", help="also run each length with random supports, side by side")
     args = ap.parse_args()
+    if args.random:
+        return compare_random(args)
     subprocess.run([sys.executable, "-m", "railvti.cli", "presets"], capture_output=True, check=True)  # warm caches
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -96,6 +113,28 @@ def main() -> None:
     if 1.2 in by and 25.0 in by:
         print(f"peak RSS, 25 km minus 1.2 km: {by[25.0]['rss'] - by[1.2]['rss']:.0f} MB")
     print(f"machine: {os.cpu_count()} cores; one core used by the run")
+
+
+def compare_random(args) -> None:
+    """Each length on the uniform line and with :data:`RANDOM`, alternated (A B A B), fastest of each."""
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for random in (False, True):
+            run_one(scenario_file(Path(tmp), 0.4, args.whole_line, random))  # compile (or load the numba cache)
+        for km in args.lengths:
+            paths = [scenario_file(Path(tmp), km, args.whole_line, random) for random in (False, True)]
+            runs = [[], []]
+            for _ in range(args.repeat):
+                for i, path in enumerate(paths):
+                    runs[i].append(run_one(path))
+            rows.append((km, *(min(r, key=lambda r: r["wall"]) for r in runs)))
+    print(f"{'line km':>8} {'steps':>10} {'uniform s':>10} {'random s':>9} {'ratio':>6} {'N_MV,z uniform':>15} "
+          f"{'random':>7}")
+    for km, u, r in rows:
+        print(f"{km:8.1f} {u['steps']:10,d} {u['wall']:10.1f} {r['wall']:9.1f} {r['wall'] / u['wall']:6.2f} "
+              f"{u['nmv']:15.3f} {r['nmv']:7.3f}{'' if u['full'] else ' (indicative)'}")
+    print(f"random supports: {RANDOM}")
+    print(f"machine: {os.cpu_count()} cores; one core used by each run; fastest of {args.repeat}")
 
 
 if __name__ == "__main__":

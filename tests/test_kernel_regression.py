@@ -4,6 +4,13 @@
 main at commit 167885d (the single 387-line loop) and wrote their results; a refactor of
 the kernel changes no physics, so every variable and every numeric summary must agree to
 1e-12 of its own largest magnitude (NaN where the recording has NaN).
+
+One case changed its arithmetic since: the window over a section is now rebuilt at each bay
+by the loop's own banded assembly and Cholesky factorisation (``kernel.rebuild_stretch``)
+instead of scipy's sparse sums and LAPACK's; the same matrices, rounded otherwise.  Its
+displacements and forces still agree to 1e-12; an acceleration is Newmark's ``a0 (x - D)
+- ...`` with ``a0 = 1 / (beta dt^2)``, so a rounding of 1e-12 of the displacement it comes
+from reaches it multiplied by ``a0``: it is compared with that bound.
 """
 
 from __future__ import annotations
@@ -29,11 +36,28 @@ RTOL = 1e-12
 PROVENANCE = {"railvti_version", "date_created", "scenario", "source", "history", "title"}
 
 
-def assert_same(name: str, got, ref) -> None:
+#: the cases' Newmark beta (the scenario's default)
+BETA = 0.25
+#: cases rebuilt by the loop (see above), and each acceleration's displacement
+REBUILT = {"section-two-vehicles-braking"}
+ACCELERATION_OF = {"carbody_acceleration": "carbody_displacement",
+                   "max_abs_carbody_centre_acceleration": "carbody_displacement"}
+
+
+def assert_same(name: str, got, ref, atol: float = 0.0) -> None:
     got, ref = np.asarray(got, dtype=float), np.asarray(ref, dtype=float)
     assert got.shape == ref.shape, f"{name}: shape {got.shape}, recorded {ref.shape}"
     scale = np.nanmax(np.abs(ref)) if np.isfinite(ref).any() else 0.0
-    np.testing.assert_allclose(got, ref, rtol=RTOL, atol=RTOL * scale, err_msg=name)
+    np.testing.assert_allclose(got, ref, rtol=RTOL, atol=max(RTOL * scale, atol), err_msg=name)
+
+
+def rounding_bound(case: str, name: str, ref) -> float:
+    """The absolute tolerance of an acceleration of a rebuilt case: ``a0`` times 1e-12 of
+    the largest displacement it comes from (0 for anything else)."""
+    if case not in REBUILT or name not in ACCELERATION_OF:
+        return 0.0
+    a0 = 1.0 / (BETA * ref.attrs["time_step"] ** 2)
+    return RTOL * a0 * float(np.abs(ref[ACCELERATION_OF[name]].values).max())
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
@@ -41,15 +65,16 @@ def test_simulate_gives_the_recorded_result(case):
     ds = railvti.simulate(railvti.scenario_from_dict(CASES[case](), source=case))
     with xr.open_dataset(FIXTURES / f"{case}.nc", engine="h5netcdf") as ref:
         ref = ref.load()
-    assert set(ds.data_vars) == set(ref.data_vars)
+    added = set(ds.data_vars) - set(ref.data_vars)  # outputs added since: the supports used (track-life.md s.6.3)
+    assert set(ref.data_vars) <= set(ds.data_vars) and all(name.startswith("support_") for name in added), added
     for name in ref.data_vars:
-        assert_same(name, ds[name].values, ref[name].values)
+        assert_same(name, ds[name].values, ref[name].values, rounding_bound(case, name, ref))
     for name in ref.coords:
         assert_same(name, ds[name].values, ref[name].values)
     numeric = {k for k, v in ref.attrs.items() if k not in PROVENANCE and not isinstance(v, str)}
     assert numeric and numeric <= set(ds.attrs)
     for key in numeric:
-        assert_same(key, np.ravel(ds.attrs[key]), np.ravel(ref.attrs[key]))
+        assert_same(key, np.ravel(ds.attrs[key]), np.ravel(ref.attrs[key]), rounding_bound(case, key, ref))
     for key in ref.attrs.keys() - PROVENANCE - numeric:
         assert ds.attrs[key] == ref.attrs[key], key
 

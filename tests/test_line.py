@@ -81,10 +81,17 @@ def test_a_section_equal_to_the_track_changes_nothing():
                               "ballast_shear_damping")}
     plain = run(with_window(d, "auto"))
     d["track"]["sections"] = [dict(start=150.0, end=200.0, ramp=5.0, **same)]
-    got = run(with_window(d, "auto"))
+    sc = with_window(d, "auto")
+    got = run(sc)
     assert got.refactorisations > 100  # the window was built anew over the section
-    for name in ("carbody_acceleration", "contact_force", "rail_displacement", "wheelset_displacement"):
+    for name in ("contact_force", "rail_displacement", "wheelset_displacement", "carbody_displacement"):
         assert rel_diff(getattr(got, name), getattr(plain, name)) < 1e-9, name
+    # the loop assembles and factorises the window over the section itself, rounding otherwise
+    # than LAPACK's factor of the plain window: an acceleration a0 (x - D) - ... carries a
+    # rounding of the displacement times a0 = 1 / (beta dt^2)
+    a0 = 1.0 / (sc.run.newmark_beta * sc.run.time_step ** 2)
+    bound = 1e-12 * a0 * np.abs(plain.carbody_displacement).max()  # 1e-12: the displacements agree to 1e-14
+    assert np.abs(got.carbody_acceleration - plain.carbody_acceleration).max() < bound
 
 
 def test_static_deflection_inside_a_long_section_is_the_uniform_tracks():

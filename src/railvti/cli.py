@@ -654,6 +654,56 @@ def receptance(file: str, at: str, fmin: float, fmax: float, n: int, output: str
         click.echo(f"wrote {plot_path}")
 
 
+@main.command()
+@scenario_argument
+@click.option("-o", "--output", "csv_path", type=click.Path(dir_okay=False), default=None,
+              help="Write the per-sleeper table (x and the ten support keys) as CSV.")
+@click.option("--plot", "png_path", type=click.Path(dir_okay=False), default=None,
+              help="Draw the keys that vary along the line (PNG).")
+def supports(file: str | None, preset: str | None, csv_path: str | None, png_path: str | None) -> None:
+    """The support values at every sleeper of the line (sections, supports file, random
+    fields, decks), without running: the keys that vary and each random field's realised
+    mean, CoV and correlation length."""
+    import numpy as np
+
+    from .recorder import write_text_atomic
+    from .supports import field_statistics, supports_table_text, varying_keys
+    from .track import supports_at
+
+    file = _scenario_path(file, preset)
+    t = _load(file).track
+    if t.model == "rigid":
+        _track_fail(f"{file}: track.model is \"rigid\": a rigid track has no supports")
+    values = supports_at(t, np.arange(t.n_bays + 1))
+    keys = varying_keys(t)
+    click.echo(f"{t.n_bays + 1} sleepers, {t.sleeper_spacing:g} m apart; varying along the line: "
+               + (", ".join(keys) if keys else "none"))
+    for key in keys:
+        v = values[key]
+        click.echo(f"  {key}: mean {v.mean():.4g}, CoV {v.std() / v.mean() if v.mean() else 0.0:.3f}, "
+                   f"{v.min():.4g} .. {v.max():.4g} (track {float(getattr(t, key)):.4g})")
+    for st in field_statistics(t):
+        corr = "white" if st.covariance == "white" else f"{st.covariance}, target correlation length " \
+                                                        f"{st.target_length:g} m"
+        click.echo(f"random field {st.name} ({corr}): realised correlation length {st.length:.3g} m")
+        for k, c, m, r in zip(st.keys, st.target_cov, st.mean, st.cov):
+            click.echo(f"  {k}: factor mean {m:.4f}, CoV {r:.4f} (target 1, {c:g})")
+    if csv_path:
+        try:
+            write_text_atomic(Path(csv_path), supports_table_text(t, values))
+        except OSError as exc:
+            _track_fail(f"cannot write {csv_path} (-o): {exc.strerror or exc}")
+        click.echo(f"wrote {csv_path}")
+    if png_path:
+        from .plot import plot_supports
+
+        try:
+            plot_supports(t, values, png_path, title=f"Supports along the line: {Path(file).name}")
+        except (OSError, ValueError) as exc:
+            _track_fail(f"cannot write {png_path} (--plot): {exc}")
+        click.echo(f"wrote {png_path}")
+
+
 # --- irregularity commands (profile) ---
 
 

@@ -45,7 +45,8 @@ import scipy.linalg
 
 from . import kernel
 from .model import CONTACT_HERTZ, Excitation, Model, Train, assemble, build_train, settle_step, step_positions
-from .scenario import Scenario
+from .scenario import SUPPORT_KEYS, Scenario
+from .track import rail_element_matrices, supports_at
 
 __all__ = ["Train", "build_train", "RawRun", "RunStats", "newmark", "run", "prepare", "RunawayError",
            "irregularity_on_steps", "CHUNK_STEPS"]
@@ -211,6 +212,7 @@ class _Stepper:
         self.ring_nodes = epb * max(1, math.ceil(r.max_speed * dt / model.window.sleeper_spacing)) + 2 if nt else 1
         ns = model.track_static.size  # the first stretch's DOFs (a window over a deck has more)
         self.supports = _supports(model, ns) if vd.size else None
+        self.rebuild = None
         self.n_settle = settle_step(sc)
         self._recorders()
         self.k0 = np.array([model.first_bay], dtype=np.int64)
@@ -280,6 +282,8 @@ class _Stepper:
         hold = model.front_held and not at_end
         self.track = kernel.Track(_stretch(system, self.a0, self.a1),
                                   _window(model, self.k0, model.next_stop(k0, at_end), hold, system), tm, cols)
+        if model.rebuilds_in_loop and self.rebuild is None:
+            self.rebuild = _rebuild(model, self.track.stretch, self.a0, self.a1)
 
     def _chunk_buffers(self, n0: int, n1: int) -> np.ndarray:
         """Fresh rows for the kept steps among ``n0 + 1 .. n1`` in every recorder; those steps."""
@@ -305,7 +309,7 @@ class _Stepper:
         """The arguments of :func:`railvti.kernel.steps` for steps ``start + 1 .. n1`` of the chunk from ``n0``."""
         rec = kernel.Recorders(self.summary, self.kept, self.rail)
         return (n0, start, n1, rt, self.scheme, self.track, self.train, self.solve, rec, self.supports,
-                self.sleepers, self.bridge, self.state)
+                self.sleepers, self.bridge, self.state, self.rebuild)
 
     def compile(self) -> None:
         """Compile the loop for this run's bundles (or load it from numba's cache), without stepping."""
@@ -363,6 +367,21 @@ class _Stepper:
                         int(counts[1]), self.model.n_steps, int(self.k0[0]), int(counts[2]), sm.wheel_loss,
                         closed, int(counts[3]), int(counts[4]), int(counts[5]), env_rail, env_force,
                         bridge[:, 0].copy(), bridge[:, 1].copy())
+
+
+def _rebuild(model: Model, st: kernel.Stretch, a0: float, a1: float) -> kernel.Rebuild:
+    """The bundle with which the loop rebuilds the window where its supports change: the
+    line's values at every sleeper and the window positions that need their own matrices."""
+    t = model.scenario.track
+    values = supports_at(t, np.arange(t.n_bays + 1))
+    par = np.ascontiguousarray(np.stack([values[key] for key in SUPPORT_KEYS], axis=1))
+    Ke, Me = rail_element_matrices(t.rail_bending_stiffness, t.rail_mass, t.sleeper_spacing / t.elements_per_bay)
+    own = np.zeros(model.window.last_bay + 1, dtype=np.int64)
+    for a, b in model.nonuniform:
+        own[max(a, 0):b + 1] = 1
+    bw = (st.RM.shape[1] - 1) // 2
+    return kernel.Rebuild(par, Ke, Me, float(t.rail_damping_alpha), float(t.rail_damping_beta), a0, a1,
+                          int(model.front_held), own, np.zeros((3, bw + 1, st.RM.shape[0])))
 
 
 def _supports(model: Model, n_dof: int) -> kernel.Supports:

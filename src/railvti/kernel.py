@@ -58,7 +58,7 @@ import numba
 import numpy as np
 
 __all__ = ["Scheme", "Stretch", "Window", "Motion", "Columns", "Vehicles", "Wheels", "Contact", "Newton", "Supports",
-           "Hertz", "Summary", "Kept", "RailPoints", "BridgePoints", "SleeperSet", "StateRecord", "Track", "Train",
+           "Hertz", "Rebuild", "Summary", "Kept", "RailPoints", "BridgePoints", "SleeperSet", "StateRecord", "Track", "Train",
            "ContactSolve", "Recorders", "steps", "full_rows", "unit_factor", "compiling", "MAX_CONTACT_ITER",
            "TRACK_CHECK"]
 
@@ -129,6 +129,14 @@ SleeperSet = namedtuple("SleeperSet", "sl static par void n_env env_node0 env_ra
                                       "forces out")
 #: The full state (track on the stretch, then vehicles) at the chunk's kept steps.
 StateRecord = namedtuple("StateRecord", "D V")
+#: The window's matrices rebuilt in the loop as it moves over supports that change (a track
+#: without decks): per line sleeper ``par`` (line sleepers, 10) the support keys in the order
+#: of ``railvti.supports.SUPPORT_KEYS`` (a shear key: the element to the next sleeper); the rail
+#: element's ``Ke``, ``Me``; the rail's Rayleigh ``alpha``, ``beta``; Newmark's ``a0``, ``a1``;
+#: ``held`` (1: the window's front node is held at rest); ``own[k0]`` (1: the window at first
+#: bay ``k0`` covers a sleeper whose supports differ); work ``ab`` (3, bw + 1, n): K, M, C in
+#: lower band form.
+Rebuild = namedtuple("Rebuild", "par Ke Me alpha beta a0 a1 held own ab")
 #: The loop's groups of bundles.
 Track = namedtuple("Track", "stretch window motion columns")
 Train = namedtuple("Train", "vehicles motion wheels")
@@ -360,6 +368,123 @@ def track_load(sch, st, tm):
     for i in range(b.shape[0]):
         b[i] = 0.0
     band_matvec2(st.RM, tm.p, st.RC, tm.q, b)
+
+
+@numba.njit(**_PART)
+def add_sym(ab, i, j, v):
+    """``A[i, j] += v`` of a symmetric matrix in lower band form (``ab[d, j] = A[j + d, j]``);
+    the diagonal once, an off-diagonal pair once."""
+    if i >= j:
+        ab[i - j, j] += v
+    else:
+        ab[j - i, i] += v
+
+
+@numba.njit(**_PART)
+def add_link(ab, a, b, v):
+    """A spring (or damper) ``v`` between DOFs ``a`` and ``b`` (``b < 0``: the ground)."""
+    ab[0, a] += v
+    if b >= 0:
+        ab[0, b] += v
+        add_sym(ab, a, b, -v)
+
+
+@numba.njit(**_PART)
+def assemble_stretch(rb, st, win):
+    """K, M, C of the window at its first bay ``k0`` into ``rb.ab``: the rail's elements, the
+    sleepers' pads, ballast, subgrade and masses, the ballast shear between neighbours, as
+    ``railvti.track.build_track`` assembles them; the front node's DOFs held where ``held``."""
+    K, M, C = rb.ab[0], rb.ab[1], rb.ab[2]
+    bw1, n = K.shape
+    for d in range(bw1):
+        for i in range(n):
+            K[d, i] = 0.0
+            M[d, i] = 0.0
+            C[d, i] = 0.0
+    for e in range(st.n_el):
+        for r in range(4):
+            i = st.node_dof[e + r // 2] + r % 2
+            for c in range(r + 1):
+                j = st.node_dof[e + c // 2] + c % 2
+                add_sym(K, i, j, rb.Ke[r, c])
+                add_sym(M, i, j, rb.Me[r, c])
+                add_sym(C, i, j, rb.alpha * rb.Me[r, c] + rb.beta * rb.Ke[r, c])
+    k0 = win.k0[0]
+    for s in range(win.n_bays + 1):
+        p = rb.par[k0 + s]
+        u = st.node_dof[s * win.epb]
+        w, b = u + 2, u + 3
+        add_link(K, u, w, p[0])
+        add_link(C, u, w, p[1])
+        M[0, w] += p[2]
+        M[0, b] += p[3]
+        add_link(K, w, b, p[4])
+        add_link(C, w, b, p[5])
+        add_link(K, b, -1, p[6])
+        add_link(C, b, -1, p[7])
+        if s < win.n_bays:
+            add_link(K, b, b + win.dpb, p[8])
+            add_link(C, b, b + win.dpb, p[9])
+    if rb.held == 1:
+        for h in range(st.node_dof[st.n_el], n):
+            for d in range(bw1):
+                K[d, h] = 0.0
+                M[d, h] = 0.0
+                C[d, h] = 0.0
+                if h - d >= 0:
+                    K[d, h - d] = 0.0
+                    M[d, h - d] = 0.0
+                    C[d, h - d] = 0.0
+            K[0, h] = 1.0
+
+
+@numba.njit(**_PART)
+def rebuild_stretch(rb, st, win):
+    """The window's M and C by rows and the factor of ``A_t = K + a0 M + a1 C`` at its new
+    first bay, in place (a banded Cholesky factorisation, ``O(n bw^2)``)."""
+    assemble_stretch(rb, st, win)
+    K, M, C = rb.ab[0], rb.ab[1], rb.ab[2]
+    bw1, n = K.shape
+    bw = bw1 - 1
+    for d in range(bw1):  # by rows: R[i, bw + d] = A[i, i + d]
+        for i in range(n):
+            if i + d < n:
+                st.RM[i, bw + d] = M[d, i]
+                st.RC[i, bw + d] = C[d, i]
+            else:
+                st.RM[i, bw + d] = 0.0
+                st.RC[i, bw + d] = 0.0
+            if i - d >= 0:
+                st.RM[i, bw - d] = M[d, i - d]
+                st.RC[i, bw - d] = C[d, i - d]
+            else:
+                st.RM[i, bw - d] = 0.0
+                st.RC[i, bw - d] = 0.0
+    L = K  # A_t in K's place, then its factor L[d, j] = L(j + d, j)
+    for d in range(bw1):
+        for i in range(n):
+            L[d, i] = K[d, i] + rb.a0 * M[d, i] + rb.a1 * C[d, i]
+    for j in range(n):
+        k_lo = j - bw if j - bw > 0 else 0
+        acc = L[0, j]
+        for k in range(k_lo, j):
+            acc -= L[j - k, k] * L[j - k, k]
+        djj = math.sqrt(acc)
+        L[0, j] = djj
+        i_hi = j + bw if j + bw < n - 1 else n - 1
+        for i in range(j + 1, i_hi + 1):
+            t = L[i - j, j]
+            k_lo = i - bw if i - bw > 0 else 0
+            for k in range(k_lo, j):
+                t -= L[i - k, k] * L[j - k, k]
+            L[i - j, j] = t / djj
+    for i in range(n):
+        st.s2inv[i] = 1.0 / (L[0, i] * L[0, i])
+        st.fwd[i, 0] = 0.0
+        st.bwd[i, 0] = 0.0
+        for d in range(1, bw1):
+            st.bwd[i, d] = L[d, i] / L[0, i] if i + d < n else 0.0
+            st.fwd[i, d] = L[d, i - d] / L[0, i - d] if i - d >= 0 else 0.0
 
 
 @numba.njit(**_PART)
@@ -912,11 +1037,12 @@ def record_state(row, tm, vm, sr):
 
 
 @numba.njit(cache=True, _nrt=False, error_model="numpy")
-def steps(n_first, n_start, n_last, rt, sch, track, train, solve, rec, sup, ss, bp, sr):
+def steps(n_first, n_start, n_last, rt, sch, track, train, solve, rec, sup, ss, bp, sr, rb):
     """Steps ``n_start + 1 .. n_last`` of the chunk ``n_first + 1 .. n_last``.
 
-    ``rt[j]`` is r~ under each wheel at step ``n_first + 1 + j``; ``sup``, ``ss``, ``bp`` and
-    ``sr`` (supports, followed sleepers, bridge points, kept state) may be None.  Returns
+    ``rt[j]`` is r~ under each wheel at step ``n_first + 1 + j``; ``sup``, ``ss``, ``bp``,
+    ``sr`` and ``rb`` (supports, followed sleepers, bridge points, kept state, the window's
+    rebuild) may be None.  Returns
     ``(failed, stopped)``: the step that blew up, or the step before which the loop stopped
     because the window has reached ``k_stop`` (its matrices must change), each -1 if none."""
     st, win, tm, cols = track
@@ -934,8 +1060,15 @@ def steps(n_first, n_start, n_last, rt, sch, track, train, solve, rec, sup, ss, 
             sup.na[0] = 0
         if on_track:
             if moving:
+                k_before = win.k0[0]
                 if shift_window(win, tm, xl):
                     return -1, n
+                if rb is not None and win.k0[0] != k_before and (rb.own[win.k0[0]] or rb.own[k_before]):
+                    rebuild_stretch(rb, st, win)
+                    cols.tag[:] = -1  # the cached columns were those of the previous matrices
+                    if sup is not None:
+                        sup.tag[:] = -1
+                    counts[5] += 1
             track_load(sch, st, tm)
             wheels_on_stretch(xl, st, win, wh, cols, counts)
             if sup is not None:

@@ -460,6 +460,12 @@ class Model:
         return any(round(b.start / h) <= (k0 + self.window.n_bays) * epb and round(b.end / h) >= k0 * epb
                    for b in t.bridges)
 
+    @property
+    def rebuilds_in_loop(self) -> bool:
+        """Whether the stepping loop rebuilds the window's matrices itself where its supports
+        change (a moving window over a line without decks; ``railvti.kernel.Rebuild``)."""
+        return self.moving and bool(self.nonuniform) and not self.scenario.track.bridges
+
     def covers_section(self, k0: int) -> bool:
         """Whether the window with its first bay at ``k0`` covers a section."""
         return any(a <= k0 <= b for a, b in self.nonuniform)
@@ -483,7 +489,7 @@ class Model:
         if not self.moving:
             return _NEVER
         stops = [self.window.last_bay] if self.front_held and not at_end else []
-        for a, b in self.nonuniform:
+        for a, b in () if self.rebuilds_in_loop else self.nonuniform:
             if a <= k0 <= b:
                 stops.append(k0 + 1)
             elif a > k0:

@@ -376,6 +376,29 @@ def plot_spectral(ds, out_dir) -> list[Path]:
     return written
 
 
+def plot_supports(track, values: dict, path, title: str = "Supports along the line") -> Path:
+    """The support keys that vary along the line (``values``: every key at every sleeper,
+    :func:`railvti.track.supports_at`), one panel per kind (stiffness, damping, mass), each
+    key relative to its ``[track]`` value.  Written as a PNG to ``path``."""
+    path = Path(path)
+    x = np.arange(track.n_bays + 1) * track.sleeper_spacing
+    keys = [k for k, v in values.items() if np.any(v != float(getattr(track, k)))]
+    kinds = [kind for kind in ("stiffness", "damping", "mass") if any(k.endswith(kind) for k in keys)] or ["stiffness"]
+    plt, fig, ax = _figure(len(kinds), 1, figsize=(11, 2.8 * len(kinds)), sharex=True)
+    for a, kind in zip(ax[:, 0], kinds):
+        for k in (k for k in keys if k.endswith(kind)):
+            ref = float(getattr(track, k))
+            a.step(x, values[k] / ref if ref else values[k], where="post", lw=0.8, label=k.replace("_", " "))
+        a.axhline(1.0, color="0.5", lw=0.6)
+        a.set_ylabel(f"{kind} / track value")
+        a.legend(loc="upper right", fontsize=8)
+    ax[-1, 0].set_xlabel("track position (m)")
+    fig.suptitle(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def plot_carbody_modes(vehicles, path, title: str = "Car body bending modes", max_modes: int = 6) -> Path:
     """The free-free bending mode shapes of each vehicle's car body (``railvti.vehicle.VehicleModel``),
     the first ``max_modes`` of each, labelled with their frequencies; for a non-uniform body

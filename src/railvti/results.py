@@ -16,6 +16,8 @@ import xarray as xr
 
 from .recorder import Layout, part_file
 from .scenario import Scenario
+from .supports import varying_keys
+from .track import supports_at
 
 __all__ = ["simulate", "layout", "write_result", "read_result", "after_settle", "rms_after_settle",
            "comfort_table", "stored_comfort", "SUMMARY_KEYS", "COMFORT_KEYS"]
@@ -82,6 +84,31 @@ def _line_coords(model) -> dict:
         out["envelope_node"] = ((first + np.arange(n)) * (ls / t.elements_per_bay),
                                 {"units": "m", "long_name": "track position of the rail node"})
         out["envelope_sleeper"] = (ts.sleeper[:ts.n_envelope] * ls, {"units": "m", "long_name": "track position of the sleeper"})
+    if varying_keys(t):
+        out["line_sleeper"] = (np.arange(t.n_bays + 1), {"long_name": "sleeper of the line, 0 at its start"})
+    return out
+
+
+#: CF units of the support keys by their ending.
+_SUPPORT_UNITS = {"stiffness": "N m-1", "damping": "N s m-1", "mass": "kg"}
+
+
+def support_variables(track) -> dict:
+    """``support_<key>(line_sleeper)`` for every support key that varies along the line
+    (sections, supports file, random fields; track-life.md s.6.3): the values used at each
+    sleeper of the line (a shear key: the element to the next sleeper)."""
+    keys = varying_keys(track)
+    if not keys:
+        return {}
+    k = np.arange(track.n_bays + 1)
+    values = supports_at(track, k)
+    out = {"line_sleeper_x": (("line_sleeper",), k * track.sleeper_spacing,
+                              {"units": "m", "long_name": "track position of the line's sleeper"})}
+    for key in keys:
+        out[f"support_{key}"] = (("line_sleeper",), np.asarray(values[key]), {
+            "units": _SUPPORT_UNITS[key.rsplit("_", 1)[1]], "coordinates": "line_sleeper_x",
+            "long_name": key.replace("_", " ") + " at the sleeper" + (" (the element to the next sleeper)"
+                                                                       if "shear" in key else "")})
     return out
 
 
@@ -90,6 +117,8 @@ def line_variables(model, stats) -> dict:
     steps out of contact per wheel, steps each void was closed, and the envelope."""
     out = {"wheel_contact_loss_steps": (("wheelset",), np.asarray(stats.wheel_loss_steps, dtype=np.int64),
                                         {"units": "1", "long_name": "steps the wheel was out of contact (Hertz)"})}
+    if model.scenario.track.model != "rigid":
+        out.update(support_variables(model.scenario.track))
     if model.outputs.bridge_points:
         out["max_bridge_displacement"] = (("bridge_point",), np.asarray(stats.max_bridge_displacement),
                                           {"units": "m", "long_name": "largest deck displacement (down) after settle"})
@@ -377,7 +406,12 @@ def simulate(scenario: Scenario, path: str | Path | None = None, progress=None) 
     coords["time"] = ("time", arrays["time"], lay.variables["time"][1])
     data_vars = {name: (dims, arrays[name], attrs_) for name, (dims, attrs_) in lay.variables.items() if name != "time"}
     data_vars.update(comfort)
-    return xr.Dataset(data_vars, coords=coords, attrs=attrs)
+    ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
+    if "line_sleeper_x" in ds:  # in a file the variables' CF "coordinates" attribute says so
+        ds = ds.set_coords("line_sleeper_x")
+        for name in ds.data_vars:
+            ds[name].attrs.pop("coordinates", None)
+    return ds
 
 
 def write_result(ds: xr.Dataset, path: str | Path) -> Path:

@@ -29,6 +29,8 @@ from pydantic import (
     model_validator,
 )
 
+from .supports import SUPPORT_KEYS
+
 __all__ = [
     "ScenarioError",
     "ScenarioWarning",
@@ -58,6 +60,8 @@ __all__ = [
     "RESULT_VARIABLES",
     "SLEEPER_VARIABLES",
     "SUPPORT_KEYS",
+    "RandomField",
+    "RANDOM_COVARIANCES",
     "BRIDGE_VARIABLES",
     "Bridge",
 ]
@@ -86,19 +90,6 @@ SLEEPER_VARIABLES = ("pad_force", "ballast_force", "subgrade_force")
 #: The variables at the bridge points (kept only on a track with bridges).
 BRIDGE_VARIABLES = ("bridge_displacement", "bridge_acceleration")
 
-#: The support values a track section may change (extensions.md s.2).
-SUPPORT_KEYS = (
-    "pad_stiffness",
-    "pad_damping",
-    "sleeper_mass",
-    "ballast_mass",
-    "ballast_stiffness",
-    "ballast_damping",
-    "subgrade_stiffness",
-    "subgrade_damping",
-    "ballast_shear_stiffness",
-    "ballast_shear_damping",
-)
 
 
 class ScenarioError(ValueError):
@@ -453,6 +444,28 @@ class Bridge(_Params):
         return 2 * z * w1 * w2 / (w1 + w2), 2 * z / (w1 + w2)
 
 
+#: The covariances of a random support field (track-life.md s.6.1).
+RANDOM_COVARIANCES = ("exponential", "gaussian", "white")
+
+
+class RandomField(_Params):
+    """A lognormal random factor of one support key along the line (track-life.md s.6.1).
+
+    The value at sleeper k is the deterministic one times ``f_k = exp(s g_k - s^2 / 2)``,
+    ``s^2 = ln(1 + cov^2)``: ``E[f] = 1`` and the CoV of ``f`` is ``cov``.  ``g`` is a
+    stationary unit Gaussian field at the sleepers with the ``covariance``'s correlation
+    over ``correlation_length`` (m; not used by ``"white"``), drawn from ``seed``.  Tables
+    naming the same ``field`` share one ``g`` (the first such table's seed).
+    """
+
+    key: str
+    cov: Annotated[float, Field(ge=0, le=2)]
+    correlation_length: Positive | None = None
+    covariance: Literal["exponential", "gaussian", "white"] = "exponential"
+    seed: Annotated[int, Field(ge=0)] = 1
+    field: str | None = None
+
+
 class Track(_Params):
     """The track of one rail (``model = "dsm"``) or a rigid rail (``model = "rigid"``).
 
@@ -487,6 +500,8 @@ class Track(_Params):
     sections: Annotated[tuple[Section, ...], BeforeValidator(_to_tuple)] = ()
     voids: Annotated[tuple[Void, ...], BeforeValidator(_to_tuple)] = ()
     bridges: Annotated[tuple[Bridge, ...], BeforeValidator(_to_tuple)] = ()
+    random: Annotated[tuple[RandomField, ...], BeforeValidator(_to_tuple)] = ()
+    supports_file: str | None = None
 
     DSM_KEYS: ClassVar[tuple[str, ...]] = ("sleeper_spacing", "rail_bending_stiffness", "rail_mass", *SUPPORT_KEYS)
 
@@ -517,9 +532,16 @@ class Track(_Params):
 
     @property
     def base(self) -> "Track":
-        """The same track without its sections and bridges (the reference of the level-rail
-        rule, s.2)."""
-        return self.replace(sections=(), bridges=()) if self.sections or self.bridges else self
+        """The same track without its sections, bridges, supports file and random fields (the
+        reference of the level-rail rule, s.2)."""
+        if self.sections or self.bridges or self.random or self.supports_file:
+            return self.replace(sections=(), bridges=(), random=(), supports_file=None)
+        return self
+
+    @property
+    def scattered(self) -> bool:
+        """True when a supports file or a random field sets values sleeper by sleeper."""
+        return bool(self.supports_file) or any(f.cov > 0 for f in self.random)
 
     @property
     def decks_touch(self) -> bool:
@@ -853,6 +875,8 @@ _MODEL_OF = {
     ("track",): Track,
     ("track", "sections"): Section,
     ("track", "voids"): Void,
+    ("track", "bridges"): Bridge,
+    ("track", "random"): RandomField,
     ("contact",): Contact,
     ("run",): Run,
     ("output",): Output,
@@ -936,6 +960,7 @@ def _semantic_problems(s: Scenario) -> list[tuple[str, str]]:
     out = _vehicles_problems(s.vehicles)
     out += _track_problems(s, earlier=bool(out))
     out += _line_problems(s)
+    out += _support_problems(s.track)
     out += _contact_problems(s.contact)
     out += _run_problems(s.run)
     out += _output_problems(s)
@@ -1180,6 +1205,48 @@ def _coverage_problems(s: Scenario) -> list[tuple[str, str]]:
     return out
 
 
+def _support_problems(t: Track) -> list[tuple[str, str]]:
+    """The random fields (their keys, lengths and shared fields) and the supports file (read
+    and checked here, so that a bad file is refused before anything runs)."""
+    out: list[tuple[str, str]] = []
+    add = lambda key, msg: out.append((key, msg))  # noqa: E731
+    if (t.random or t.supports_file) and t.model == "rigid":
+        add("track.random" if t.random else "track.supports_file",
+            'the rigid track has no sleepers or supports: use model = "dsm"')
+        return out
+    first_of: dict[str, int] = {}
+    for i, f in enumerate(t.random):
+        p = f"track.random[{i}]"
+        if f.key not in SUPPORT_KEYS:
+            close = difflib.get_close_matches(f.key, SUPPORT_KEYS, n=1, cutoff=0.6)
+            add(f"{p}.key", f"{f.key!r} is not a support key" + (f"; did you mean {close[0]!r}?" if close else
+                                                                   "; one of " + ", ".join(SUPPORT_KEYS)))
+        if f.covariance != "white" and f.correlation_length is None:
+            add(f"{p}.correlation_length", f"required for covariance = {f.covariance!r} (m)")
+        if f.field is None:
+            continue
+        j = first_of.setdefault(f.field, i)
+        g = t.random[j]
+        if j != i and (g.covariance != f.covariance or (f.covariance != "white"
+                                                        and g.correlation_length != f.correlation_length)):
+            add(p, f"shares field {f.field!r} with track.random[{j}] but not its covariance and correlation length "
+                f"({f.covariance}, {f.correlation_length} m against {g.covariance}, {g.correlation_length} m)")
+    if t.supports_file:
+        from .supports import SupportsFileError, supports_file_table
+
+        try:
+            table = supports_file_table(t.supports_file)
+        except SupportsFileError as exc:
+            add("track.supports_file", str(exc))
+            return out
+        for key in table.values:
+            for i, sec in enumerate(t.sections):
+                if getattr(sec, key) is not None:
+                    add("track.supports_file", f"{table.path} gives {key}, which track.sections[{i}] also sets: "
+                        "give each key in one place")
+    return out
+
+
 def _line_problems(s: Scenario) -> list[tuple[str, str]]:
     """Sections, voids, the sleepers and the envelope asked for: where they lie on the line."""
     out: list[tuple[str, str]] = []
@@ -1354,6 +1421,9 @@ def _resolve_files(data: dict, base: Path) -> dict:
         for item in irr:
             if isinstance(item, dict) and item.get("kind") == "profile" and isinstance(item.get("file"), str):
                 item["file"] = str((base / item["file"]).resolve())
+    track = data.get("track")
+    if isinstance(track, dict) and isinstance(track.get("supports_file"), str):
+        track["supports_file"] = str((base / track["supports_file"]).resolve())
     for v in data.get("vehicles") or ():
         modes = v.get("carbody_modes") if isinstance(v, dict) else None
         if isinstance(modes, dict) and isinstance(modes.get("file"), str):

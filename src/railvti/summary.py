@@ -103,6 +103,7 @@ def _track_lines(s: Scenario) -> list[str]:
         changes = ", ".join(f"{key} {getattr(t, key):.4g} -> {value:.4g}" for key, value in sec.changes.items())
         lines.append(f"  section {k + 1}: {sec.start:g} .. {sec.end:g} m" + (f", ramps from {lo:g} and to {hi:g} m"
                      if sec.ramp else "") + f": {changes}")
+    lines += _support_field_lines(t)
     for k, vo in enumerate(t.voids):
         first = t.nearest_sleeper(vo.position)
         where = f"sleeper at {first * t.sleeper_spacing:g} m" if vo.count == 1 else (
@@ -118,6 +119,24 @@ def _track_lines(s: Scenario) -> list[str]:
                          f"first frequencies {', '.join(f'{x:.3f}' for x in f)} Hz with the track "
                          f"({bare} Hz bare)")
         lines.append("  bridge points: " + ", ".join(f"{x:g} m" for x in s.bridge_points))
+    return lines
+
+
+def _support_field_lines(t) -> list[str]:
+    """The supports file and the random fields (track-life.md s.6), with each field's realised
+    statistics on the line."""
+    from .supports import field_statistics, supports_file_table
+
+    lines = []
+    if t.supports_file:
+        table = supports_file_table(t.supports_file)
+        lines.append(f"  supports file {t.supports_file}: {table.x.size} rows from {table.x[0]:g} to {table.x[-1]:g} m, "
+                     + ", ".join(table.values))
+    for st in field_statistics(t) if any(f.cov > 0 for f in t.random) else ():
+        corr = "white" if st.covariance == "white" else f"{st.covariance} over {st.target_length:g} m"
+        keys = ", ".join(f"{k} CoV {c:g} (realised mean {m:.3f}, CoV {r:.3f})"
+                         for k, c, m, r in zip(st.keys, st.target_cov, st.mean, st.cov))
+        lines.append(f"  random field {st.name}: {corr}, realised correlation length {st.length:.3g} m: {keys}")
     return lines
 
 

@@ -17,6 +17,8 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from .scenario import Track
+from .supports import SHEAR_KEYS as _SHEAR_KEYS
+from .supports import deterministic_at, line_supports
 
 __all__ = [
     "TrackSystem",
@@ -411,8 +413,6 @@ def _spring_triplets(a: np.ndarray, b: np.ndarray, value):
     return np.r_[rows, a[g]], np.r_[cols, a[g]], np.r_[vals, value[g]]
 
 
-#: Support keys that belong to a ballast shear element between two sleepers (the others to a sleeper).
-_SHEAR_KEYS = ("ballast_shear_stiffness", "ballast_shear_damping")
 
 
 def support_values(track: Track, first_bay: int = 0, n_bays: int | None = None) -> dict[str, np.ndarray]:
@@ -437,20 +437,16 @@ def support_values(track: Track, first_bay: int = 0, n_bays: int | None = None) 
 
 def supports_at(track: Track, k) -> dict[str, np.ndarray]:
     """:func:`support_values` at the line's sleepers ``k`` (array of int): the shear keys
-    are those of the element from each sleeper to the next."""
-    from .scenario import SUPPORT_KEYS
-
+    are those of the element from each sleeper to the next (``railvti.supports``: sections,
+    supports file, random fields, decks)."""
     k = np.atleast_1d(np.asarray(k, dtype=np.int64))
     ls = track.sleeper_spacing
-    out = {}
-    for key in SUPPORT_KEYS:
-        x = (k + (0.5 if key in _SHEAR_KEYS else 0.0)) * ls
-        p = np.full(x.size, float(getattr(track, key)))
-        for sec in track.sections:
-            value = getattr(sec, key)
-            if value is not None:
-                p = p + (value - p) * sec.weight(x)
-        out[key] = p
+    if track.scattered:
+        line = line_supports(track)
+        kk = np.clip(k, 0, track.n_bays)
+        out = {key: v[kk] for key, v in line.items()}
+    else:
+        out = deterministic_at(track, k)
     if track.bridges:  # a sleeper on a deck bears on it: no ballast mass, subgrade or shear (s.5)
         xs = k * ls
         on = np.zeros(k.size, dtype=bool)
@@ -469,13 +465,28 @@ def supports_at(track: Track, k) -> dict[str, np.ndarray]:
 def nonuniform_bays(track: Track) -> list[tuple[int, int]]:
     """Bays of the line where the supports differ from the track's own values, as merged
     ``(first, last)`` sleeper index ranges (a shear element between k and k + 1 counts for
-    both); empty for a track without sections."""
-    if not track.sections and not track.bridges:
+    both); empty for a uniform track.  A supports file or a random field counts each
+    sleeper whose values differ."""
+    if not track.sections and not track.bridges and not track.scattered:
         return []
     ls, n = track.sleeper_spacing, track.n_bays
     spans = []
     for lo, hi in [sec.reach for sec in track.sections] + [(b.start, b.end) for b in track.bridges]:
         spans.append((max(0, int(math.floor(lo / ls)) - 1), min(n, int(math.ceil(hi / ls)) + 1)))
+    if track.scattered:
+        from .scenario import SUPPORT_KEYS
+
+        line = line_supports(track)
+        odd = np.zeros(n + 1, dtype=bool)
+        for key in SUPPORT_KEYS:
+            odd |= line[key] != float(getattr(track, key))
+        k = np.flatnonzero(odd)
+        if k.size:  # runs of consecutive odd sleepers
+            breaks = np.flatnonzero(np.diff(k) > 1)
+            first, last = np.r_[k[0], k[breaks + 1]], np.r_[k[breaks], k[-1]]
+            spans += [(max(0, int(a) - 1), min(n, int(b) + 1)) for a, b in zip(first, last)]
+    if not spans:
+        return []
     spans.sort()
     merged = [list(spans[0])]
     for a, b in spans[1:]:
