@@ -381,7 +381,7 @@ def _rebuild(model: Model, st: kernel.Stretch, a0: float, a1: float) -> kernel.R
         own[max(a, 0):b + 1] = 1
     bw = (st.RM.shape[1] - 1) // 2
     return kernel.Rebuild(par, Ke, Me, float(t.rail_damping_alpha), float(t.rail_damping_beta), a0, a1,
-                          int(model.front_held), own, np.zeros((3, bw + 1, st.RM.shape[0])))
+                          int(model.front_held), own, np.zeros((3, st.RM.shape[0], bw + 1)))
 
 
 def _supports(model: Model, n_dof: int) -> kernel.Supports:

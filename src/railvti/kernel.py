@@ -134,8 +134,8 @@ StateRecord = namedtuple("StateRecord", "D V")
 #: of ``railvti.supports.SUPPORT_KEYS`` (a shear key: the element to the next sleeper); the rail
 #: element's ``Ke``, ``Me``; the rail's Rayleigh ``alpha``, ``beta``; Newmark's ``a0``, ``a1``;
 #: ``held`` (1: the window's front node is held at rest); ``own[k0]`` (1: the window at first
-#: bay ``k0`` covers a sleeper whose supports differ); work ``ab`` (3, bw + 1, n): K, M, C in
-#: lower band form.
+#: bay ``k0`` covers a sleeper whose supports differ); work ``ab`` (3, n, bw + 1): K, M, C by
+#: rows of their lower band (``ab[., i, d] = A[i, i - d]``).
 Rebuild = namedtuple("Rebuild", "par Ke Me alpha beta a0 a1 held own ab")
 #: The loop's groups of bundles.
 Track = namedtuple("Track", "stretch window motion columns")
@@ -146,6 +146,9 @@ Recorders = namedtuple("Recorders", "summary kept rail")
 #: A cached column's entries below this fraction of its largest are left out of its dot
 #: products (they change a product by less than this times the track's DOF count, relative).
 COLUMN_TOL = 1e-18
+#: A column's substitutions stop where its entries have fallen below this fraction of its
+#: largest (far below ``COLUMN_TOL``: what they leave out is never in a dot product).
+COLUMN_CUT = 1e-30
 #: Iterations of the contact solve (Newton on the wheels, active set on the supports) before
 #: a step counts as not converged; and the status changes of one void within a step after
 #: which it is held at its gap (its force then lies between the open and the closed law's).
@@ -232,6 +235,47 @@ def chol_solve(fwd, bwd, s2inv, b, first):
         b[i] = s
 
 
+@numba.njit(**_PART)
+def column_solve(fwd, bwd, s2inv, b, first, last):
+    """:func:`chol_solve` for a right-hand side that is zero outside ``first .. last``,
+    whose solution decays away from there: each substitution stops once ``bw`` consecutive
+    entries beyond the right-hand side are below ``COLUMN_CUT`` of the largest so far (the
+    rest, zero in ``b`` on entry, stays zero).  Returns the range ``[lo, hi)`` solved."""
+    bw = fwd.shape[1] - 1
+    n = b.shape[0]
+    big = 0.0
+    small = 0
+    hi = n
+    for i in range(first, n):
+        s = b[i]
+        for d in range(bw if bw < i - first else i - first, 0, -1):
+            s -= fwd[i, d] * b[i - d]
+        b[i] = s
+        a = abs(s)
+        if a > big:
+            big = a
+        small = small + 1 if (i > last and a <= COLUMN_CUT * big) else 0
+        if small == bw:
+            hi = i + 1
+            break
+    big = 0.0
+    small = 0
+    lo = 0
+    for i in range(hi - 1, -1, -1):
+        s = b[i] * s2inv[i]
+        for d in range(bw if bw < hi - 1 - i else hi - 1 - i, 0, -1):
+            s -= bwd[i, d] * b[i + d]
+        b[i] = s
+        a = abs(s)
+        if a > big:
+            big = a
+        small = small + 1 if (i < first and a <= COLUMN_CUT * big) else 0
+        if small == bw:
+            lo = i
+            break
+    return lo, hi
+
+
 @numba.njit(**dict(_PART, fastmath={"reassoc", "contract"}))
 def dot_range(a, b, lo, hi):
     acc = 0.0
@@ -251,16 +295,15 @@ def inverse_column(st, col, span, dof, other):
     col[dof] = 1.0
     if other >= 0:
         col[other] = -1.0
-    chol_solve(st.fwd, st.bwd, st.s2inv, col, dof)
+    lo, hi = column_solve(st.fwd, st.bwd, st.s2inv, col, dof if other < 0 or dof < other else other,
+                          dof if dof > other else other)
     big = 0.0
-    for i in range(n):
+    for i in range(lo, hi):
         if abs(col[i]) > big:
             big = abs(col[i])
     tol = COLUMN_TOL * big
-    lo = 0
-    while lo < n and abs(col[lo]) <= tol:
+    while lo < hi and abs(col[lo]) <= tol:
         lo += 1
-    hi = n
     while hi > lo and abs(col[hi - 1]) <= tol:
         hi -= 1
     span[0] = lo
@@ -372,35 +415,36 @@ def track_load(sch, st, tm):
 
 @numba.njit(**_PART)
 def add_sym(ab, i, j, v):
-    """``A[i, j] += v`` of a symmetric matrix in lower band form (``ab[d, j] = A[j + d, j]``);
-    the diagonal once, an off-diagonal pair once."""
+    """``A[i, j] += v`` of a symmetric matrix stored by rows of its lower band
+    (``ab[i, d] = A[i, i - d]``); the diagonal once, an off-diagonal pair once."""
     if i >= j:
-        ab[i - j, j] += v
+        ab[i, i - j] += v
     else:
-        ab[j - i, i] += v
+        ab[j, j - i] += v
 
 
 @numba.njit(**_PART)
 def add_link(ab, a, b, v):
     """A spring (or damper) ``v`` between DOFs ``a`` and ``b`` (``b < 0``: the ground)."""
-    ab[0, a] += v
+    ab[a, 0] += v
     if b >= 0:
-        ab[0, b] += v
+        ab[b, 0] += v
         add_sym(ab, a, b, -v)
 
 
 @numba.njit(**_PART)
 def assemble_stretch(rb, st, win):
-    """K, M, C of the window at its first bay ``k0`` into ``rb.ab``: the rail's elements, the
-    sleepers' pads, ballast, subgrade and masses, the ballast shear between neighbours, as
-    ``railvti.track.build_track`` assembles them; the front node's DOFs held where ``held``."""
+    """K, M, C of the window at its first bay ``k0`` into ``rb.ab`` (by rows of the lower
+    band): the rail's elements, the sleepers' pads, ballast, subgrade and masses, the ballast
+    shear between neighbours, as ``railvti.track.build_track`` assembles them; the front
+    node's DOFs held where ``held``."""
     K, M, C = rb.ab[0], rb.ab[1], rb.ab[2]
-    bw1, n = K.shape
-    for d in range(bw1):
-        for i in range(n):
-            K[d, i] = 0.0
-            M[d, i] = 0.0
-            C[d, i] = 0.0
+    n, bw1 = K.shape
+    for i in range(n):
+        for d in range(bw1):
+            K[i, d] = 0.0
+            M[i, d] = 0.0
+            C[i, d] = 0.0
     for e in range(st.n_el):
         for r in range(4):
             i = st.node_dof[e + r // 2] + r % 2
@@ -410,81 +454,80 @@ def assemble_stretch(rb, st, win):
                 add_sym(M, i, j, rb.Me[r, c])
                 add_sym(C, i, j, rb.alpha * rb.Me[r, c] + rb.beta * rb.Ke[r, c])
     k0 = win.k0[0]
+    par = rb.par
     for s in range(win.n_bays + 1):
-        p = rb.par[k0 + s]
+        q = k0 + s
         u = st.node_dof[s * win.epb]
         w, b = u + 2, u + 3
-        add_link(K, u, w, p[0])
-        add_link(C, u, w, p[1])
-        M[0, w] += p[2]
-        M[0, b] += p[3]
-        add_link(K, w, b, p[4])
-        add_link(C, w, b, p[5])
-        add_link(K, b, -1, p[6])
-        add_link(C, b, -1, p[7])
+        add_link(K, u, w, par[q, 0])
+        add_link(C, u, w, par[q, 1])
+        M[w, 0] += par[q, 2]
+        M[b, 0] += par[q, 3]
+        add_link(K, w, b, par[q, 4])
+        add_link(C, w, b, par[q, 5])
+        add_link(K, b, -1, par[q, 6])
+        add_link(C, b, -1, par[q, 7])
         if s < win.n_bays:
-            add_link(K, b, b + win.dpb, p[8])
-            add_link(C, b, b + win.dpb, p[9])
+            add_link(K, b, b + win.dpb, par[q, 8])
+            add_link(C, b, b + win.dpb, par[q, 9])
     if rb.held == 1:
         for h in range(st.node_dof[st.n_el], n):
             for d in range(bw1):
-                K[d, h] = 0.0
-                M[d, h] = 0.0
-                C[d, h] = 0.0
-                if h - d >= 0:
-                    K[d, h - d] = 0.0
-                    M[d, h - d] = 0.0
-                    C[d, h - d] = 0.0
-            K[0, h] = 1.0
+                K[h, d] = 0.0
+                M[h, d] = 0.0
+                C[h, d] = 0.0
+                if h + d < n:
+                    K[h + d, d] = 0.0
+                    M[h + d, d] = 0.0
+                    C[h + d, d] = 0.0
+            K[h, 0] = 1.0
 
 
 @numba.njit(**_PART)
 def rebuild_stretch(rb, st, win):
     """The window's M and C by rows and the factor of ``A_t = K + a0 M + a1 C`` at its new
-    first bay, in place (a banded Cholesky factorisation, ``O(n bw^2)``)."""
+    first bay, in place: a banded Cholesky factorisation by rows, ``O(n bw^2)``."""
     assemble_stretch(rb, st, win)
     K, M, C = rb.ab[0], rb.ab[1], rb.ab[2]
-    bw1, n = K.shape
+    n, bw1 = K.shape
     bw = bw1 - 1
-    for d in range(bw1):  # by rows: R[i, bw + d] = A[i, i + d]
-        for i in range(n):
-            if i + d < n:
-                st.RM[i, bw + d] = M[d, i]
-                st.RC[i, bw + d] = C[d, i]
-            else:
-                st.RM[i, bw + d] = 0.0
-                st.RC[i, bw + d] = 0.0
-            if i - d >= 0:
-                st.RM[i, bw - d] = M[d, i - d]
-                st.RC[i, bw - d] = C[d, i - d]
-            else:
-                st.RM[i, bw - d] = 0.0
-                st.RC[i, bw - d] = 0.0
-    L = K  # A_t in K's place, then its factor L[d, j] = L(j + d, j)
-    for d in range(bw1):
-        for i in range(n):
-            L[d, i] = K[d, i] + rb.a0 * M[d, i] + rb.a1 * C[d, i]
-    for j in range(n):
-        k_lo = j - bw if j - bw > 0 else 0
-        acc = L[0, j]
-        for k in range(k_lo, j):
-            acc -= L[j - k, k] * L[j - k, k]
-        djj = math.sqrt(acc)
-        L[0, j] = djj
-        i_hi = j + bw if j + bw < n - 1 else n - 1
-        for i in range(j + 1, i_hi + 1):
-            t = L[i - j, j]
-            k_lo = i - bw if i - bw > 0 else 0
-            for k in range(k_lo, j):
-                t -= L[i - k, k] * L[j - k, k]
-            L[i - j, j] = t / djj
+    for d in range(bw1):  # by rows: R[i, bw - d] = A[i, i - d], R[i, bw + d] = A[i, i + d]
+        for i in range(d):
+            st.RM[i, bw - d] = 0.0
+            st.RC[i, bw - d] = 0.0
+            st.RM[n - 1 - i, bw + d] = 0.0
+            st.RC[n - 1 - i, bw + d] = 0.0
+        for i in range(d, n):
+            st.RM[i, bw - d] = M[i, d]
+            st.RC[i, bw - d] = C[i, d]
+            st.RM[i - d, bw + d] = M[i, d]
+            st.RC[i - d, bw + d] = C[i, d]
+    L = K  # A_t in K's place, then its factor by rows: L[i, d] = L(i, i - d)
+    inv = st.s2inv  # 1 / L(i, i) while factorising
     for i in range(n):
-        st.s2inv[i] = 1.0 / (L[0, i] * L[0, i])
+        for d in range(bw1):
+            L[i, d] = K[i, d] + rb.a0 * M[i, d] + rb.a1 * C[i, d]
+    for i in range(n):
+        top = bw if bw < i else i
+        for d in range(top, 0, -1):
+            j = i - d
+            acc = L[i, d]
+            for m in range(d + 1, top + 1):  # k = i - m = j - (m - d) < j, and m - d <= bw
+                acc -= L[i, m] * L[j, m - d]
+            L[i, d] = acc * inv[j]
+        acc = L[i, 0]
+        for m in range(1, top + 1):
+            acc -= L[i, m] * L[i, m]
+        L[i, 0] = math.sqrt(acc)
+        inv[i] = 1.0 / L[i, 0]
+    for i in range(n):
         st.fwd[i, 0] = 0.0
         st.bwd[i, 0] = 0.0
         for d in range(1, bw1):
-            st.bwd[i, d] = L[d, i] / L[0, i] if i + d < n else 0.0
-            st.fwd[i, d] = L[d, i - d] / L[0, i - d] if i - d >= 0 else 0.0
+            st.fwd[i, d] = L[i, d] * inv[i - d] if i - d >= 0 else 0.0
+            st.bwd[i, d] = L[i + d, d] * inv[i] if i + d < n else 0.0
+    for i in range(n):
+        inv[i] = inv[i] * inv[i]
 
 
 @numba.njit(**_PART)
