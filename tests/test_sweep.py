@@ -135,9 +135,14 @@ def test_zip_range_and_integer_factors():
     ({"name": 3, "vary": [{"key": "run.speed_kmh", "values": [40]}]}, "name", "must be a string"),
 ])
 def test_validation_errors_name_file_and_key(tmp_path, data, key, words):
-    folder = tmp_path / "s"
-    folder.mkdir()
-    (folder / "base.toml").write_text(tomli_w.dumps(tiny_base()))
+    assert_sweep_error(tmp_path / "s", tiny_base(), data, key, words)
+
+
+def assert_sweep_error(folder: Path, base: dict, data: dict, key: str, words: str) -> None:
+    """The sweep file ``data`` (on the base file ``base``) in ``folder`` is a SweepError whose
+    message names the file and ``key`` and says ``words``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "base.toml").write_text(tomli_w.dumps(base))
     path = folder / "sweep.toml"
     path.write_text(tomli_w.dumps({"base": "base.toml", **data}))
     with pytest.raises(SweepError) as info:

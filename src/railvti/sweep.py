@@ -20,7 +20,11 @@ dask ``distributed.Client`` and writes, in the output folder ``DIR``:
 - ``DIR/cases/<hash>.json``: each case's record (status, error, varied values, summary
   figures), written atomically *after* the ``.nc``: a record means the case is finished;
 - ``DIR/summary.csv`` and ``DIR/summary.nc``: one row per case, in the sweep's case order,
-  rebuilt from the records (so a resumed sweep gives the same bytes as an uninterrupted one).
+  rebuilt from the records (so a resumed sweep gives the same bytes as an uninterrupted one);
+- with an ``[ensemble]`` (``key``, ``count``, ``first``: ``count`` members of every
+  combination, ``key`` = first, first + 1, ...), ``DIR/summary_ensemble.csv`` and ``.nc``:
+  per combination the statistics of :data:`railvti.ensemble.STATISTICS` of every summary
+  quantity over the members that did not fail (:func:`ensemble_summary`).
 
 ``<hash>`` is :func:`case_hash`: the first 16 hex digits of the SHA-256 of the case
 scenario's canonical JSON.  Rerunning a sweep into the same folder runs only the cases
@@ -77,13 +81,19 @@ __all__ = [
     "summary_columns",
     "write_summary",
     "case_figures",
+    "Ensemble",
+    "EnsembleSummary",
+    "ensemble_members",
+    "ensemble_summary",
+    "quantity_columns",
 ]
 
 
 RECORD_FORMAT = 1
-_TOP_KEYS = ("name", "base", "combine", "vary")
+_TOP_KEYS = ("name", "base", "combine", "vary", "ensemble")
 _VARY_KEYS = ("key", "factors", "values", "range")
 _RANGE_KEYS = ("start", "stop", "num", "scale")
+_ENSEMBLE_KEYS = ("key", "count", "first")
 _MAX_CASE_ERRORS = 5
 
 
@@ -158,6 +168,31 @@ def _label(index: int, values: dict) -> str:
 
 
 @dataclasses.dataclass(frozen=True)
+class Ensemble:
+    """A sweep's Monte Carlo ensemble (``[ensemble]``): ``count`` members of every
+    combination of the varied keys, integer key ``key`` = ``first``, ``first + 1``, ...
+
+    Attributes
+    ----------
+    key : str
+        An integer key path of the base scenario (``irregularity[0].seed``), not varied.
+    count : int
+        Members per combination (>= 1).
+    first : int
+        The first member's value of ``key`` (default 1).
+    """
+
+    key: str
+    count: int
+    first: int = 1
+
+    @property
+    def values(self) -> list[int]:
+        """The members' values of ``key``: ``first, first + 1, ..., first + count - 1``."""
+        return list(range(self.first, self.first + self.count))
+
+
+@dataclasses.dataclass(frozen=True)
 class Sweep:
     """A validated sweep: base scenario, varied keys and the list of cases (immutable).
 
@@ -170,14 +205,19 @@ class Sweep:
     combine : str
         ``"grid"`` or ``"zip"``.
     keys : tuple of str
-        The varied key paths, in file order (the first columns of the summary).
+        The varied key paths, in file order, then the ensemble key if any (the first
+        columns of the summary).
     cases : tuple of Case
         Grid: every combination, the last key varying fastest; zip: element by element.
+        With an ensemble, each combination's ``ensemble.count`` members follow one another
+        (the member varying fastest).
     warnings : tuple of str
         Distinct scenario warnings of the base and the cases (also issued once each, as
         :class:`~railvti.scenario.ScenarioWarning`, by :func:`load_sweep`).
     name : str
         The sweep file's optional title (``name = "..."``).
+    ensemble : Ensemble or None
+        The ``[ensemble]`` table, None without one.
     """
 
     source: str
@@ -187,9 +227,15 @@ class Sweep:
     cases: tuple[Case, ...]
     warnings: tuple[str, ...] = ()
     name: str = ""
+    ensemble: Ensemble | None = None
 
     def __len__(self) -> int:
         return len(self.cases)
+
+    @property
+    def combination_keys(self) -> tuple[str, ...]:
+        """The varied keys without the ensemble key: the columns naming a combination."""
+        return self.keys[:-1] if self.ensemble is not None else self.keys
 
 
 def _suggest(name: str, known: Iterable[str]) -> str:
@@ -200,6 +246,10 @@ def _suggest(name: str, known: Iterable[str]) -> str:
 
 def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
 
 
 def _like_base(base_value: Any, value: float) -> Any:
@@ -300,6 +350,62 @@ def _vary_values(item: Any, where: str, base_data: dict, fail: Callable[[str, st
     return key, [_like_base(base_value, scale * x) for x in numbers]
 
 
+def _integer_keys(data: Any, prefix: str = "") -> list[str]:
+    """Every key path of scenario data ``data`` whose value is an integer (not a bool)."""
+    if isinstance(data, dict):
+        items = [(f"{prefix}.{k}" if prefix else str(k), v) for k, v in data.items()]
+    elif isinstance(data, list):
+        items = [(f"{prefix}[{i}]", v) for i, v in enumerate(data)]
+    else:
+        return [prefix] if isinstance(data, int) and not isinstance(data, bool) else []
+    return [path for k, v in items for path in _integer_keys(v, k)]
+
+
+def _read_ensemble(spec: Any, base_data: dict, vary: list, fail: Callable[[str, str], None]) -> Ensemble | None:
+    """Validate the ``[ensemble]`` table; the :class:`Ensemble`, or None after ``fail``.
+
+    ``key`` must be an integer key of the base scenario that no ``[[vary]]`` table varies,
+    ``count`` an integer >= 1, ``first`` (default 1) an integer.
+    """
+    if not isinstance(spec, dict):
+        fail("ensemble", "must be a table { key, count, first }")
+        return None
+    for name in spec:
+        if name not in _ENSEMBLE_KEYS:
+            fail(f"ensemble.{name}", "unknown key" + _suggest(name, _ENSEMBLE_KEYS))
+    key, count, first = spec.get("key"), spec.get("count"), spec.get("first", 1)
+    ok = True
+    if not isinstance(key, str):
+        fail("ensemble.key", "required key is missing (an integer key path such as irregularity[0].seed)"
+             if key is None else f"must be a string (got {key!r})")
+        return None
+    integer_keys = [k for k in _integer_keys(base_data) if k != "format"]
+    try:
+        base_value = get_key(base_data, key)
+    except KeyError:
+        close = difflib.get_close_matches(key, integer_keys, n=1, cutoff=0.6)
+        fail("ensemble.key", f"{key!r} is not a key of the base scenario"
+             + (f"; did you mean {close[0]!r}?" if close else ""))
+        ok = False
+    else:
+        if not _is_int(base_value):
+            fail("ensemble.key", f"{key!r} is not an integer key (its base value is {base_value!r}); "
+                 "integer keys of the base: " + ", ".join(integer_keys))
+            ok = False
+    varied = [i for i, item in enumerate(vary) if isinstance(item, dict) and item.get("key") == key]
+    if varied:
+        fail("ensemble.key", f"{key!r} is also varied by vary[{varied[0]}]: an ensemble key cannot be varied")
+        ok = False
+    if not (_is_int(count) and count >= 1):
+        fail(f"ensemble.count ({key})", "required key is missing (the number of members)" if count is None
+             else f"must be an integer >= 1 (got {count!r})")
+        ok = False
+    if not _is_int(first):
+        fail(f"ensemble.first ({key})", f"must be an integer (got {first!r})")
+        ok = False
+    return Ensemble(key, count, first) if ok else None
+
+
 def sweep_from_dict(data: dict, source: str = "<dict>", base_dir: str | Path | None = None) -> Sweep:
     """Validate sweep data (as read from TOML) and build every case.
 
@@ -307,8 +413,10 @@ def sweep_from_dict(data: dict, source: str = "<dict>", base_dir: str | Path | N
     ----------
     data : dict
         ``base`` (a scenario file path, relative to ``base_dir``, or a scenario table),
-        ``combine`` (``"grid"``, the default, or ``"zip"``) and ``vary`` (a list of tables
-        ``{key, factors | values | range}``).
+        ``combine`` (``"grid"``, the default, or ``"zip"``), ``vary`` (a list of tables
+        ``{key, factors | values | range}``) and ``ensemble`` (optional, a table
+        ``{key, count, first}``: ``count`` members of every combination; ``vary`` may then
+        be left out, for one combination).
     source : str
         Name used in error messages (the sweep file).
     base_dir : path, optional
@@ -350,28 +458,18 @@ def _build_sweep(data: dict, source: str, base_dir: str | Path | None) -> Sweep:
     combine = data.get("combine", "grid")
     if combine not in ("grid", "zip"):
         fail("combine", f'must be "grid" or "zip" (got {combine!r})')
+    base = _read_base(data.get("base"), source, base_dir, fail)
 
-    base_spec = data.get("base")
-    base: Scenario | None = None
-    try:
-        if isinstance(base_spec, str):
-            base = load_scenario(base_dir / base_spec)
-        elif isinstance(base_spec, dict):
-            base = scenario_from_dict(base_spec, source=f"{source} [base]", base_dir=base_dir)
-        else:
-            fail("base", "required key is missing (a scenario file or a [base] table)" if base_spec is None
-                 else f"must be a scenario file name or a table (got {base_spec!r})")
-    except ScenarioError as exc:
-        fail("base", str(exc).replace("\n", "; "))
-
+    ensemble_spec = data.get("ensemble")
     vary = data.get("vary")
-    if vary is None:
-        fail("vary", "required: at least one [[vary]] table")
+    if vary is None or (vary == [] and ensemble_spec is not None):  # an ensemble alone: one combination
+        if ensemble_spec is None:
+            fail("vary", "required: at least one [[vary]] table (or an [ensemble])")
         vary = []
     elif not isinstance(vary, list) or not vary:
         fail("vary", "must be a list of [[vary]] tables, at least one")
         vary = []
-    if base is None or problems and not vary:
+    if base is None or problems and not vary and ensemble_spec is None:
         raise SweepError(source, problems)
 
     base_data = base.to_dict()
@@ -387,11 +485,43 @@ def _build_sweep(data: dict, source: str, base_dir: str | Path | None) -> Sweep:
     if combine == "zip" and len({len(v) for _, v in axes}) > 1:
         fail("combine", 'a "zip" sweep needs lists of one length: '
              + ", ".join(f"{k} has {len(v)}" for k, v in axes))
+    ensemble = None if ensemble_spec is None else _read_ensemble(ensemble_spec, base_data, vary, fail)
     if problems:
         raise SweepError(source, problems)
 
     keys = tuple(k for k, _ in axes)
-    combos = zip(*(v for _, v in axes)) if combine == "zip" else itertools.product(*(v for _, v in axes))
+    lists = [v for _, v in axes]
+    combos: Iterable[tuple] = [()] if not axes else zip(*lists) if combine == "zip" else itertools.product(*lists)
+    if ensemble is not None:  # every combination's members, one after another
+        keys += (ensemble.key,)
+        combos = (combo + (m,) for combo in combos for m in ensemble.values)
+    cases = _build_cases(base, base_dir, source, keys, combos)
+    return Sweep(source, base, combine, keys, tuple(cases), name=name, ensemble=ensemble)
+
+
+def _read_base(base_spec: Any, source: str, base_dir: Path, fail: Callable[[str, str], None]) -> Scenario | None:
+    """The base scenario of a sweep (``base``: a file name or a table), or None after ``fail``."""
+    try:
+        if isinstance(base_spec, str):
+            return load_scenario(base_dir / base_spec)
+        if isinstance(base_spec, dict):
+            return scenario_from_dict(base_spec, source=f"{source} [base]", base_dir=base_dir)
+        fail("base", "required key is missing (a scenario file or a [base] table)" if base_spec is None
+             else f"must be a scenario file name or a table (got {base_spec!r})")
+    except ScenarioError as exc:
+        fail("base", str(exc).replace("\n", "; "))
+    return None
+
+
+def _build_cases(base: Scenario, base_dir: Path, source: str, keys: tuple[str, ...],
+                 combos: Iterable[tuple]) -> list[Case]:
+    """The validated case of each combination of values of ``keys``, in order.
+
+    Raises
+    ------
+    SweepError
+        Listing the first few invalid cases (number, values, the scenario's message).
+    """
     cases: list[Case] = []
     bad_cases: list[tuple[str, str]] = []
     n_bad = 0
@@ -414,7 +544,7 @@ def _build_sweep(data: dict, source: str, base_dir: str | Path | None) -> Sweep:
         if n_bad > _MAX_CASE_ERRORS:
             bad_cases.append(("", f"... {n_bad} invalid cases in all (the first {_MAX_CASE_ERRORS} shown)"))
         raise SweepError(source, bad_cases)
-    return Sweep(source, base, combine, keys, tuple(cases), name=name)
+    return cases
 
 
 def load_sweep(path: str | Path) -> Sweep:
@@ -551,8 +681,8 @@ def _case_paths(out_dir: Path, h: str, mode: str = "time") -> tuple[Path, Path]:
     return out_dir / "cases" / f"{stem}.nc", out_dir / "cases" / f"{stem}.json"
 
 
-def _summary_paths(out_dir: Path, mode: str = "time") -> tuple[Path, Path]:
-    name = "summary" if mode == "time" else f"summary_{mode}"
+def _summary_paths(out_dir: Path, mode: str = "time", ensemble: bool = False) -> tuple[Path, Path]:
+    name = ("summary" if mode == "time" else f"summary_{mode}") + ("_ensemble" if ensemble else "")
     return out_dir / f"{name}.csv", out_dir / f"{name}.nc"
 
 
@@ -642,42 +772,174 @@ def _csv_text(rows: list[dict], columns: list[str]) -> str:
     return buf.getvalue()
 
 
+def _column_array(vals: list) -> np.ndarray:
+    """A table column as a NetCDF variable's values: int64 if every cell is an integer,
+    float64 (NaN for an empty cell) if every cell is a number or empty, else strings."""
+    if all(_is_int(v) for v in vals):
+        return np.array(vals, dtype=np.int64)
+    if all(v is None or _is_number(v) for v in vals):
+        return np.array([math.nan if v is None else float(v) for v in vals], dtype=np.float64)
+    return np.array([_csv_cell(v) for v in vals], dtype=object).astype(str)
+
+
+def _key_long_name(sweep: Sweep, c: str) -> str:
+    if sweep.ensemble is not None and c == sweep.ensemble.key:
+        return f"ensemble member key {c}"
+    return f"varied key {c}" if c in sweep.keys else c
+
+
 def _summary_dataset(sweep: Sweep, rows: list[dict], columns: list[str]):
     """The summary table as an xarray.Dataset over dimension ``case`` (coordinate: the hashes)."""
     import xarray as xr
 
-    data_vars = {}
-    for c in columns:
-        if c == "case":
-            continue
-        vals = [row[c] for row in rows]
-        if all(isinstance(v, int) and not isinstance(v, bool) for v in vals):
-            arr = np.array(vals, dtype=np.int64)
-        elif all(v is None or _is_number(v) for v in vals):
-            arr = np.array([math.nan if v is None else float(v) for v in vals], dtype=np.float64)
-        else:
-            arr = np.array([_csv_cell(v) for v in vals], dtype=object).astype(str)
-        attrs = {"long_name": f"varied key {c}" if c in sweep.keys else c}
-        data_vars[c] = ("case", arr, attrs)
+    data_vars = {c: ("case", _column_array([row[c] for row in rows]), {"long_name": _key_long_name(sweep, c)})
+                 for c in columns if c != "case"}
     coords = {"case": ("case", np.array([row["case"] for row in rows], dtype=str),
                        {"long_name": "case hash (cases/<case>.nc)"})}
     return xr.Dataset(data_vars, coords=coords, attrs={"sweep": sweep.source, "combine": sweep.combine})
 
 
-def write_summary(sweep: Sweep, out_dir: str | Path, mode: str = "time") -> tuple[list[dict], list[str]]:
-    """Rebuild ``summary.csv`` and ``summary.nc`` (spectral: ``summary_spectral.*``) of
-    ``out_dir`` from the case records.
+def quantity_columns(sweep: Sweep, rows: list[dict], columns: list[str]) -> list[str]:
+    """The summary's quantity columns: its figure columns (not the varied keys, the ensemble
+    key, ``status``, ``error``, ``case``) whose cells are all numbers or empty."""
+    return [c for c in columns if c not in sweep.keys and c not in ("status", "error", "case")
+            and all(row[c] is None or _is_number(row[c]) for row in rows)]
 
-    Returns the rows (one dict per case, in case order) and the column names.  A case
-    without a record has status ``"missing"``.
+
+def ensemble_members(sweep: Sweep, rows: list[dict]) -> list[tuple[dict, list[dict]]]:
+    """The summary rows of each combination's counted members.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        A sweep with an ensemble.
+    rows : list of dict
+        Its summary rows, one per case in case order (:attr:`SweepSummary.rows`,
+        :func:`write_summary`).
+
+    Returns
+    -------
+    list of (dict, list of dict)
+        For each combination, in case order: its values of the varied keys
+        (:attr:`Sweep.combination_keys`) and the rows of its members whose status is
+        ``"ok"``, in member order (failed and missing members left out).
     """
-    out_dir = Path(out_dir)
+    if sweep.ensemble is None:
+        raise ValueError(f"{sweep.source}: the sweep has no [ensemble]")
+    n = sweep.ensemble.count
+    groups = []
+    for j in range(0, len(rows), n):
+        members = rows[j:j + n]
+        combo = {k: members[0][k] for k in sweep.combination_keys}
+        groups.append((combo, [r for r in members if r["status"] == "ok"]))
+    return groups
+
+
+def ensemble_summary(sweep: Sweep, rows: list[dict], columns: list[str]) -> tuple[list[dict], list[str]]:
+    """The ensemble table (``summary_ensemble.csv``) from the per-case summary.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        A sweep with an ensemble.
+    rows, columns : list of dict, list of str
+        Its per-case summary (:attr:`SweepSummary.rows` and ``columns``, :func:`write_summary`).
+
+    Returns
+    -------
+    rows : list of dict
+        One row per combination and statistic (:data:`railvti.ensemble.STATISTICS`), in
+        case order: the varied keys' values, ``statistic``, and each quantity's statistic
+        over the combination's ``"ok"`` members (:func:`railvti.ensemble.ensemble_statistics`;
+        a cell empty in a counted member counts as NaN). ``count`` is an int.
+    columns : list of str
+        The varied keys (not the ensemble key), ``statistic``, then the quantity columns
+        (:func:`quantity_columns`) in summary order.
+    """
+    from .ensemble import STATISTICS, ensemble_statistics
+
+    quantities = quantity_columns(sweep, rows, columns)
+    out = []
+    for combo, members in ensemble_members(sweep, rows):
+        stats = {q: ensemble_statistics([math.nan if r[q] is None else r[q] for r in members]) for q in quantities}
+        out += [{**combo, "statistic": name, **{q: stats[q][name] for q in quantities}} for name in STATISTICS]
+    return out, [*sweep.combination_keys, "statistic", *quantities]
+
+
+def _ensemble_dataset(sweep: Sweep, rows: list[dict], columns: list[str]):
+    """The ensemble table as an xarray.Dataset: each quantity over (``combination``,
+    ``statistic``), the varied keys over ``combination``."""
+    import xarray as xr
+
+    from .ensemble import STATISTICS
+
+    n_stat = len(STATISTICS)
+    first = rows[::n_stat]
+    keys = sweep.combination_keys
+    data_vars = {k: ("combination", _column_array([r[k] for r in first]), {"long_name": _key_long_name(sweep, k)})
+                 for k in keys}
+    for q in columns[len(keys) + 1:]:
+        table = np.array([float(r[q]) for r in rows], dtype=np.float64).reshape(len(first), n_stat)
+        data_vars[q] = (("combination", "statistic"), table, {"long_name": q})
+    coords = {"combination": ("combination", np.arange(len(first))),
+              "statistic": ("statistic", np.array(STATISTICS, dtype=str))}
+    ens = sweep.ensemble
+    return xr.Dataset(data_vars, coords=coords, attrs={
+        "sweep": sweep.source, "combine": sweep.combine, "ensemble_key": ens.key, "ensemble_count": ens.count,
+        "ensemble_first": ens.first})
+
+
+@dataclasses.dataclass(frozen=True)
+class EnsembleSummary:
+    """The ensemble table of a sweep with an ``[ensemble]`` (:attr:`SweepSummary.ensemble`).
+
+    Attributes
+    ----------
+    rows : list of dict
+        One row per combination and statistic, column name -> value
+        (:func:`ensemble_summary`).
+    columns : list of str
+        The varied keys, ``statistic``, the quantity columns.
+    csv_path, nc_path : pathlib.Path
+        ``summary_ensemble.csv`` and ``.nc`` (spectral: ``summary_spectral_ensemble.*``).
+    """
+
+    rows: list[dict]
+    columns: list[str]
+    csv_path: Path
+    nc_path: Path
+
+    def table(self, statistic: str) -> list[dict]:
+        """The rows of one statistic (``"mean"``, ``"p95"``, ...), one per combination."""
+        return [r for r in self.rows if r["statistic"] == statistic]
+
+
+def _write_tables(sweep: Sweep, out_dir: Path, mode: str) -> tuple[list[dict], list[str], EnsembleSummary | None]:
+    """Rebuild the summary files (and, with an ensemble, the ensemble files) from the records."""
     records = {c.hash: r for c in sweep.cases if (r := _read_record(out_dir, c.hash, mode)) is not None}
     columns = summary_columns(sweep, records, mode)
     rows = _rows(sweep, records, columns)
     csv_path, nc_path = _summary_paths(out_dir, mode)
     _write_text_atomic(csv_path, _csv_text(rows, columns))
     write_result(_summary_dataset(sweep, rows, columns), nc_path)
+    if sweep.ensemble is None:
+        return rows, columns, None
+    ens_rows, ens_columns = ensemble_summary(sweep, rows, columns)
+    csv_path, nc_path = _summary_paths(out_dir, mode, ensemble=True)
+    _write_text_atomic(csv_path, _csv_text(ens_rows, ens_columns))
+    write_result(_ensemble_dataset(sweep, ens_rows, ens_columns), nc_path)
+    return rows, columns, EnsembleSummary(ens_rows, ens_columns, csv_path, nc_path)
+
+
+def write_summary(sweep: Sweep, out_dir: str | Path, mode: str = "time") -> tuple[list[dict], list[str]]:
+    """Rebuild ``summary.csv`` and ``summary.nc`` (spectral: ``summary_spectral.*``) of
+    ``out_dir`` from the case records; with an ensemble also ``summary_ensemble.csv`` and
+    ``.nc`` (spectral: ``summary_spectral_ensemble.*``).
+
+    Returns the rows (one dict per case, in case order) and the column names.  A case
+    without a record has status ``"missing"``.
+    """
+    rows, columns, _ = _write_tables(sweep, Path(out_dir), mode)
     return rows, columns
 
 
@@ -704,6 +966,9 @@ class SweepSummary:
         The summary files.
     problem : str
         Why the sweep stopped early ("" when it did not): the dask scheduler went away.
+    ensemble : EnsembleSummary or None
+        The ensemble table (``summary_ensemble.csv``) of a sweep with an ``[ensemble]``,
+        None without one.
     """
 
     rows: list[dict]
@@ -716,6 +981,7 @@ class SweepSummary:
     csv_path: Path
     nc_path: Path
     problem: str = ""
+    ensemble: EnsembleSummary | None = None
 
     @property
     def cases_per_minute(self) -> float:
@@ -969,10 +1235,10 @@ class _Execution:
 def _summarise(sweep: Sweep, plan: _Plan, execution: _Execution, t0: float) -> SweepSummary:
     """Rewrite the summary files from the records and count (``t0``: the run's start, s of
     ``time.perf_counter``)."""
-    rows, columns = write_summary(sweep, plan.out_dir, plan.mode)
+    rows, columns, ensemble = _write_tables(sweep, plan.out_dir, plan.mode)
     failed = sum(r["status"] == "failed" for r in {row["case"]: row for row in rows}.values())
     return SweepSummary(rows, columns, execution.ran, plan.reused, failed, execution.lost, time.perf_counter() - t0,
-                        *_summary_paths(plan.out_dir, plan.mode), execution.problem)
+                        *_summary_paths(plan.out_dir, plan.mode), execution.problem, ensemble)
 
 
 def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = None, workers: int | None = None,
@@ -986,7 +1252,8 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = 
         From :func:`load_sweep`.
     out_dir : path
         Output folder (created): ``cases/<hash>.nc``, ``cases/<hash>.json``,
-        ``summary.csv``, ``summary.nc``.
+        ``summary.csv``, ``summary.nc`` (with an ensemble also ``summary_ensemble.csv``
+        and ``.nc``).
     executor : concurrent.futures.Executor, optional
         Runs the cases (it must be able to pickle a Scenario).  Default: a
         :class:`~concurrent.futures.ProcessPoolExecutor` of ``workers`` processes, shut
@@ -1012,7 +1279,8 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = 
     Returns
     -------
     SweepSummary
-        The table's rows and columns (the CSV and NetCDF are written regardless) and counts.
+        The table's rows and columns (the CSV and NetCDF are written regardless) and counts;
+        with an ensemble, its table as ``ensemble`` (:class:`EnsembleSummary`).
 
     Raises
     ------
