@@ -1,5 +1,6 @@
 """Monte Carlo ensembles in sweeps ([ensemble], docs/sweeps.md "Ensembles"): the members as
-cases, the ensemble table against numpy on the per-case table, failed members, validation."""
+cases, the ensemble table against numpy on the per-case table, failed members, validation,
+the running-mean figure."""
 
 from __future__ import annotations
 
@@ -150,6 +151,28 @@ def test_rerun_reuses_the_members_and_gives_the_same_bytes(ran, tmp_path):
     again = run_sweep(sw, copy)  # nothing to run: no pool is started
     assert (again.ran, again.reused, again.failed) == (0, 8, 3)
     assert (copy / "summary_ensemble.csv").read_bytes() == before
+
+
+def test_cli_plot_draws_the_running_mean(ran, tmp_path):
+    sw, out, path = ran
+    copy = tmp_path / "out"
+    shutil.copytree(out.csv_path.parent, copy)
+    res = subprocess.run([sys.executable, "-m", "railvti.cli", "sweep", str(path), "-o", str(copy), "--plot"],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    figure = copy / "ensemble_running_mean.png"
+    assert f"wrote {figure}" in res.stdout and f"{copy / 'summary_ensemble.csv'}" in res.stdout
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and figure.stat().st_size > 10_000
+
+
+def test_cli_plot_without_an_ensemble_is_an_error(tmp_path):
+    (tmp_path / "base.toml").write_text(tomli_w.dumps(ensemble_base()))
+    path = tmp_path / "sweep.toml"
+    path.write_text(tomli_w.dumps({"base": "base.toml", "vary": [{"key": MODES, "values": [2]}]}))
+    res = subprocess.run([sys.executable, "-m", "railvti.cli", "sweep", str(path), "-o", str(tmp_path / "o"),
+                          "--plot"], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and not (tmp_path / "o").exists()
+    assert res.stderr.strip() == f"error: {path}: --plot draws an ensemble's running means: the sweep has no [ensemble]"
 
 
 def test_running_mean_and_statistics_against_numpy():

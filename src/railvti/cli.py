@@ -727,7 +727,8 @@ EXIT_INTERRUPTED = 130
 @click.argument("file", required=False, type=click.Path(dir_okay=False))
 @click.option("--preset", default=None, metavar="NAME", help="Run a built-in sweep (see `railvti presets`).")
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
-              help="Output folder: cases/<hash>.nc and .json, summary.csv, summary.nc.")
+              help="Output folder: cases/<hash>.nc and .json, summary.csv, summary.nc (an [ensemble]: also "
+                   "summary_ensemble.csv and .nc).")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Processes of the local pool (default: all cores).")
 @click.option("--scheduler", default=None, metavar="ADDRESS",
@@ -736,8 +737,12 @@ EXIT_INTERRUPTED = 130
 @click.option("--spectral", is_flag=True,
               help="Evaluate every case spectrally (expected values, no time stepping): cases/<hash>.spectral.json, "
                    "summary_spectral.csv and .nc.")
+@click.option("--plot", "plot", is_flag=True,
+              help="An [ensemble] sweep: also draw DIR/ensemble_running_mean.png (--spectral: "
+                   "ensemble_running_mean_spectral.png), the running mean of the main quantities with its 95 % band "
+                   "against the number of members.")
 def sweep(file: str | None, preset: str | None, out_dir: str, workers: int | None, scheduler: str | None,
-          retry_failed: bool, spectral: bool) -> None:
+          retry_failed: bool, spectral: bool, plot: bool) -> None:
     """Run every case of sweep FILE (or --preset NAME) into DIR (resumable: finished cases are kept)."""
     import time
 
@@ -754,6 +759,8 @@ def sweep(file: str | None, preset: str | None, out_dir: str, workers: int | Non
         _track_fail(str(exc).replace("\n", "\nerror: "))
     for message in sw.warnings:
         click.echo(f"warning: {message}", err=True)
+    if plot and sw.ensemble is None:
+        _track_fail(f"{sw.source}: --plot draws an ensemble's running means: the sweep has no [ensemble]")
 
     client = None
     if scheduler is not None:
@@ -804,11 +811,28 @@ def sweep(file: str | None, preset: str | None, out_dir: str, workers: int | Non
     for line in _sweep_table(sw.keys, result.rows):
         click.echo(line)
     click.echo(f"summary: {result.csv_path} and {result.nc_path}")
+    if result.ensemble is not None:
+        click.echo(f"ensemble ({sw.ensemble.count} members of {sw.ensemble.key} per combination): "
+                   f"{result.ensemble.csv_path} and {result.ensemble.nc_path}")
+    if plot:
+        _sweep_plot(sw, result, out_dir, spectral)
     if result.problem:
         click.echo(f"error: {result.problem}; {result.lost} cases have no result: resume with: "
                    f"railvti sweep {again} -o {out_dir}", err=True)
     if result.lost:
         sys.exit(1)
+
+
+def _sweep_plot(sw, result, out_dir: str, spectral: bool) -> None:
+    """Draw an ensemble sweep's running-mean figure into ``out_dir`` (exit 2 if it cannot be written)."""
+    from .plot import ENSEMBLE_FIGURE, ENSEMBLE_FIGURE_SPECTRAL, plot_ensemble
+
+    path = Path(out_dir) / (ENSEMBLE_FIGURE_SPECTRAL if spectral else ENSEMBLE_FIGURE)
+    try:
+        plot_ensemble(sw, result.rows, result.columns, path)
+    except OSError as exc:
+        _track_fail(f"cannot write {path}: {exc.strerror or exc}")
+    click.echo(f"wrote {path}")
 
 
 SWEEP_TABLE_MAX_ROWS = 30

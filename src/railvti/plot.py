@@ -10,7 +10,8 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover
     from .track import Receptance, Resonances
 
-__all__ = ["plot_receptance", "plot_result", "plot_spectral", "plot_carbody_modes", "save_study"]
+__all__ = ["plot_receptance", "plot_result", "plot_spectral", "plot_carbody_modes", "plot_ensemble", "save_study",
+           "ENSEMBLE_FIGURE", "ENSEMBLE_FIGURE_SPECTRAL", "ENSEMBLE_QUANTITIES"]
 
 
 def plot_receptance(at_sleeper: "Receptance", at_midspan: "Receptance", resonances: "Resonances | None",
@@ -419,6 +420,88 @@ def plot_carbody_modes(vehicles, path, title: str = "Car body bending modes", ma
         b.set_ylabel("bending stiffness [N m$^2$] (dashed)")
         a.grid(alpha=0.3)
     ax[0, 0].set_title(title, fontsize=10)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+#: The file name of :func:`plot_ensemble`'s figure in a sweep's output folder (a spectral
+#: sweep: :data:`ENSEMBLE_FIGURE_SPECTRAL`, so that both modes can share the folder).
+ENSEMBLE_FIGURE = "ensemble_running_mean.png"
+ENSEMBLE_FIGURE_SPECTRAL = "ensemble_running_mean_spectral.png"
+
+#: The summary quantities :func:`plot_ensemble` draws, those the table has (a per-vehicle
+#: quantity: its first vehicle's column), with their axis labels.
+ENSEMBLE_QUANTITIES = (
+    ("max_abs_carbody_centre_acceleration", "peak car body centre acc. [m/s$^2$]"),
+    ("max_contact_force", "max contact force [N]"),
+    ("sperling_wz", "Sperling W$_z$ [-]"),
+    ("iso2631_awb", "a$_{wb}$ [m/s$^2$]"),
+    ("carbody_acceleration_rms", "car body acc. r.m.s. [m/s$^2$]"),
+    ("contact_force_std", "contact force std [N]"),
+)
+
+
+def _ensemble_quantities(columns: list[str]) -> list[tuple[str, str]]:
+    """The :data:`ENSEMBLE_QUANTITIES` among summary ``columns`` (``name`` or ``name[0]``)."""
+    out = []
+    for name, label in ENSEMBLE_QUANTITIES:
+        column = name if name in columns else f"{name}[0]" if f"{name}[0]" in columns else None
+        if column is not None:
+            out.append((column, label if column == name else f"vehicle 1: {label}"))
+    return out
+
+
+def plot_ensemble(sweep, rows: list[dict], columns: list[str], path: str | Path) -> Path:
+    """The running mean of an ensemble sweep's main quantities, with its 95 % band.
+
+    One panel per quantity of :data:`ENSEMBLE_QUANTITIES` that the summary has; in each,
+    one line per combination of the varied keys: the mean over that combination's counted
+    members 1..n (failed members left out) against n, and the band mean ± 1.96 sem
+    (:func:`railvti.ensemble.running_mean`).  The last point of each line is the ``mean``
+    of ``summary_ensemble.csv``.
+
+    Parameters
+    ----------
+    sweep : railvti.sweep.Sweep
+        A sweep with an ``[ensemble]``.
+    rows, columns : list of dict, list of str
+        Its per-case summary (:attr:`railvti.sweep.SweepSummary.rows` and ``columns``).
+    path : path
+        The figure file (PNG; the command line writes ``DIR/ensemble_running_mean.png``).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    from .ensemble import BAND_Z, running_mean
+    from .sweep import ensemble_members
+
+    groups = ensemble_members(sweep, rows)
+    quantities = _ensemble_quantities(columns)
+    plt, fig, ax = _figure(max(1, len(quantities)), 1, figsize=(9, 2.8 * max(1, len(quantities))), sharex=True)
+    for i, (column, label) in enumerate(quantities):
+        a = ax[i, 0]
+        for j, (combo, members) in enumerate(groups):
+            values = [np.nan if r[column] is None else r[column] for r in members]
+            n, mean, sem = running_mean(values)
+            name = ", ".join(f"{k.rsplit('.', 1)[-1]} = {v:.4g}" if isinstance(v, float) else
+                             f"{k.rsplit('.', 1)[-1]} = {v}" for k, v in combo.items()) or "all members"
+            colour = f"C{j % 10}"
+            a.plot(n, mean, color=colour, lw=1.2, label=name if len(groups) <= 12 else None)
+            a.fill_between(n, mean - BAND_Z * sem, mean + BAND_Z * sem, color=colour, alpha=0.2, lw=0)
+        a.set_ylabel(label, fontsize=8)
+        a.grid(alpha=0.3)
+        if i == 0 and len(groups) <= 12:
+            a.legend(fontsize=7, ncol=2)
+    if not quantities:
+        ax[0, 0].text(0.5, 0.5, "no summary quantity to draw", ha="center", va="center", transform=ax[0, 0].transAxes)
+    ens = sweep.ensemble
+    ax[-1, 0].set_xlabel(f"members counted, n ({ens.key} = {ens.first}, {ens.first + 1}, ...)")
+    title = sweep.name or Path(sweep.source).name
+    ax[0, 0].set_title(f"{title}: running mean over the ensemble, band: mean ± {BAND_Z} sem (95 %)", fontsize=9)
+    path = Path(path)
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
