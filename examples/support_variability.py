@@ -25,7 +25,8 @@ It writes into the output folder:
   force; (c) for the rail displacement; (d) the running mean of the members' own P99
   contact force with its 95 % band against the number of members (convergence);
 - ``support_variability.csv``: one row per case: speed, family, CoV, correlation length,
-  members, P50/P95/P99 of the three quantities and each P99 over the deterministic track's.
+  members, P50/P95/P99 of the three quantities, each P99 over the deterministic track's, and
+  the mean of the members' own P99 contact force with its standard error.
 
 ``--quick`` runs 160 km/h, formation CoV 0.4 over 5 m and pads CoV 0.4, 4 members each, at
 dt = 4e-4 s (for the tests).  ``--workers`` sets the process pool (default: all cores).
@@ -136,7 +137,8 @@ def main(argv: list[str] | None = None) -> None:
     for speed in speeds:
         det = pooled(results[speed, "deterministic"])
         rows.append(dict(speed_kmh=speed, family="deterministic", cov=0.0, correlation_length_m=float("nan"),
-                         members=1, **det, **{f"{q}_p99_ratio": 1.0 for q in QUANTITIES}))
+                         members=1, **det, **{f"{q}_p99_ratio": 1.0 for q in QUANTITIES},
+                         contact_force_p99_member_mean=det["contact_force_p99"], contact_force_p99_member_sem=float("nan")))
         for i, case in enumerate(cases(args.quick)):
             members = results[speed, i]
             row = pooled(members)
@@ -144,7 +146,10 @@ def main(argv: list[str] | None = None) -> None:
                              correlation_length_m=float("nan") if case["length"] is None else case["length"],
                              members=len(members), **row,
                              **{f"{q}_p99_ratio": row[f"{q}_p99"] / det[f"{q}_p99"] for q in QUANTITIES}))
-            running[speed, i] = np.array([m["p99_member"] for m in members])
+            running[speed, i] = p99 = np.array([m["p99_member"] for m in members])
+            rows[-1].update(contact_force_p99_member_mean=float(p99.mean()),
+                            contact_force_p99_member_sem=float(p99.std(ddof=1) / np.sqrt(p99.size))
+                            if p99.size > 1 else float("nan"))
 
     fig = _figure(rows, running, speeds, cases(args.quick), n_members)
     png, csv = save_study(fig, rows, out, "support_variability")

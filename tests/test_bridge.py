@@ -210,8 +210,6 @@ def test_deck_outputs_and_summaries():
     (lambda d: d["output"].update(bridge_points=[40.0]), "output.bridge_points[0]", "on no deck"),
     (lambda d: d["track"]["bridges"][0].update(span=150.0), "track.bridges[0].span", "beyond the line"),
     (lambda d: d["track"].update(window=60.0), "track.window", "the longest deck (50.1 m)"),
-    (lambda d: (d["track"]["bridges"].append(dict(d["track"]["bridges"][0], start=X_D + SPAN)),
-                d["track"].update(length=300.0, window=200.0)), "track.window", "share a support"),
     (lambda d: d["track"].update(sections=[dict(start=100.0, end=120.0, subgrade_stiffness=3e8)]),
      "track.bridges[0]", "overlaps track.sections[0]"),
 ])
@@ -322,3 +320,71 @@ def test_a_moving_window_carries_the_deck_like_the_whole_line():
     assert x[whole].min() < 350.4 and x[whole].max() - lags[-1] > 350.4 + 25.2 + 29.0
     np.testing.assert_allclose(got.max_abs_bridge_acceleration.values, ref.max_abs_bridge_acceleration.values, rtol=1e-5)
     np.testing.assert_allclose(got.bridge_daf.values, ref.bridge_daf.values, rtol=1e-5)
+
+
+def viaduct(n_spans=4, start=300.0):
+    """The bridge-crossing preset's 25.2 m span repeated ``n_spans`` times on shared supports
+    (a viaduct of simply supported spans), on a 1.2 km line."""
+    d = railvti.load_scenario(preset_path("bridge-crossing")).to_dict()
+    deck = d["track"]["bridges"][0]
+    d["track"].update(length=1200.0)
+    d["track"]["bridges"] = [dict(deck, start=start + i * deck["span"]) for i in range(n_spans)]
+    end = start + n_spans * deck["span"]
+    d["output"].update(bridge_points=sorted({start + 12.6, start + (n_spans > 1) * deck["span"] + 12.6, end - 12.6}),
+                       rail_points=[start + deck["span"], 250.2])
+    d["run"].update(start=220.0, end=end + 80.0)
+    return d
+
+
+def test_a_moving_window_carries_a_viaduct_of_spans_on_shared_supports_like_the_whole_line():
+    """Four spans sharing their supports, crossed at 300 km/h: the moving window (rebuilt in
+    the loop at every bay; a deck and its neighbours whole in it while the train is on it)
+    against the whole line, within the accuracy of the single-deck window above; a deck's
+    outputs while any wheel is within 30 m of it (the rail points' criterion of s.1)."""
+    d = viaduct()
+    sc = scenario(d)
+    assert sc.track.decks_touch
+    got = railvti.simulate(sc)
+    d["track"]["window"] = "none"
+    ref = railvti.simulate(scenario(d))
+    assert got.attrs["track_window"].startswith("moving window") and got.attrs["track_refactorisations"] > 300
+    assert got.attrs["degrees_of_freedom"] < ref.attrs["degrees_of_freedom"] / 3
+    x_wheels = got.leading_wheelset_position.values[:, None] - np.array(sc.wheelset_lags)[None, :]
+    near = np.stack([(x_wheels >= b.start - 30.0).any(axis=1) & (x_wheels <= b.end + 30.0).any(axis=1)
+                     for b in (sc.track.bridges[sc.track.bridge_at(x)] for x in sc.bridge_points)], axis=1)
+    for name, tol in (("carbody_acceleration", 1e-6), ("contact_force", 1e-5), ("rail_displacement", 1e-4),
+                      ("bridge_displacement", 1e-4), ("bridge_acceleration", 5e-3)):
+        a, b = got[name].values, ref[name].values
+        compared = np.isfinite(a) & (near if name.startswith("bridge") else True)
+        assert compared.mean() > 0.2, name
+        assert np.abs(a[compared] - b[compared]).max() < tol * np.ptp(b), name
+    np.testing.assert_allclose(got.max_abs_bridge_acceleration.values, ref.max_abs_bridge_acceleration.values, rtol=1e-5)
+    np.testing.assert_allclose(got.bridge_daf.values, ref.bridge_daf.values, rtol=1e-5)
+
+
+@pytest.mark.parametrize("n_spans", [1, 4])
+def test_the_loop_builds_a_window_over_decks_as_build_track_does(n_spans):
+    """The loop's assembly of the window with the decks' places (decks whole, cut, sharing a
+    support) and its banded factor against ``build_track`` and LAPACK, at positions along
+    the decks."""
+    import numba
+
+    from railvti import kernel
+    from railvti.integrate import _rebuild, _stretch, _window
+    from railvti.model import assemble
+
+    model = assemble(scenario(viaduct(n_spans)))
+    assert model.rebuilds_in_loop
+    dt = model.scenario.run.time_step
+    a0, a1 = 4 / dt ** 2, 2 / dt
+    (first, last), = model.deck_ranges
+    call = numba.njit(lambda rb, st, win: kernel.rebuild_stretch(rb, st, win))
+    for k0 in np.linspace(first, last, 7).astype(int):
+        ref = _stretch(model.stretch(k0, False), a0, a1)
+        st = _stretch(model.stretch(first, False), a0, a1)  # another position's, overwritten
+        rb = _rebuild(model, st, a0, a1, True)
+        win = _window(model, np.array([k0], dtype=np.int64), 1 << 60, True, model.stretch(first, False))
+        call(rb, st, win)
+        for name in ("RM", "RC", "fwd", "bwd", "s2inv"):
+            a, b = getattr(st, name), getattr(ref, name)
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max(), err_msg=f"{name} at {k0}")

@@ -5,12 +5,20 @@ main at commit 167885d (the single 387-line loop) and wrote their results; a ref
 the kernel changes no physics, so every variable and every numeric summary must agree to
 1e-12 of its own largest magnitude (NaN where the recording has NaN).
 
-One case changed its arithmetic since: the window over a section is now rebuilt at each bay
-by the loop's own banded assembly and Cholesky factorisation (``kernel.rebuild_stretch``)
-instead of scipy's sparse sums and LAPACK's; the same matrices, rounded otherwise.  Its
-displacements and forces still agree to 1e-12; an acceleration is Newmark's ``a0 (x - D)
-- ...`` with ``a0 = 1 / (beta dt^2)``, so a rounding of 1e-12 of the displacement it comes
-from reaches it multiplied by ``a0``: it is compared with that bound.
+Two cases changed their arithmetic since: the window over a section or a deck is now rebuilt
+at each bay by the loop's own banded assembly and Cholesky factorisation (``kernel.rebuild_stretch``)
+instead of scipy's sparse sums and LAPACK's; the same matrices, rounded otherwise.
+
+- Over the section, displacements and forces still agree to 1e-12. An acceleration is
+  Newmark's ``a0 (x - D) - ...`` with ``a0 = 1 / (beta dt^2)``, so a rounding of 1e-12 of
+  the displacement it comes from reaches it multiplied by ``a0``: it is compared with that
+  bound.
+- Over the deck, the run is as sensitive to rounding as its stiff deck makes it (an element
+  stiffness ``12 EI / h^3`` of 1.5e13 N/m against the 1.4e8 N/m ballast spring that carries
+  the track on it). The test measures that sensitivity: the same run with the deck's EI
+  changed by ``(k + 1)`` units in the last place, ``k = 9`` the band's half-width, the size of
+  the rounding in a banded Cholesky factor (Wilkinson's bound ``(k + 1) u |L| |L^T|``). Each
+  variable must agree with the recording within the change that makes.
 """
 
 from __future__ import annotations
@@ -39,9 +47,10 @@ PROVENANCE = {"railvti_version", "date_created", "scenario", "source", "history"
 #: the cases' Newmark beta (the scenario's default)
 BETA = 0.25
 #: cases rebuilt by the loop (see above), and each acceleration's displacement
-REBUILT = {"section-two-vehicles-braking"}
+REBUILT = {"section-two-vehicles-braking", "deck-window"}
 ACCELERATION_OF = {"carbody_acceleration": "carbody_displacement",
-                   "max_abs_carbody_centre_acceleration": "carbody_displacement"}
+                   "max_abs_carbody_centre_acceleration": "carbody_displacement",
+                   "bridge_acceleration": "bridge_displacement", "max_abs_bridge_acceleration": "bridge_displacement"}
 
 
 def assert_same(name: str, got, ref, atol: float = 0.0) -> None:
@@ -51,9 +60,33 @@ def assert_same(name: str, got, ref, atol: float = 0.0) -> None:
     np.testing.assert_allclose(got, ref, rtol=RTOL, atol=max(RTOL * scale, atol), err_msg=name)
 
 
-def rounding_bound(case: str, name: str, ref) -> float:
-    """The absolute tolerance of an acceleration of a rebuilt case: ``a0`` times 1e-12 of
-    the largest displacement it comes from (0 for anything else)."""
+#: cases rebuilt over a deck, and the band's half-width there (see above)
+OVER_A_DECK = {"deck-window": 9}
+
+
+def rounding_bounds(case: str, ds) -> dict:
+    """Per variable and summary of a case rebuilt over a deck, the largest change that the
+    deck's EI changed by ``k + 1`` units in the last place makes (see above); else empty."""
+    if case not in OVER_A_DECK:
+        return {}
+    d = CASES[case]()
+    for b in d["track"]["bridges"]:
+        b["bending_stiffness"] *= 1 + (OVER_A_DECK[case] + 1) * np.finfo(float).eps
+    other = railvti.simulate(railvti.scenario_from_dict(d, source=case))
+    out = {name: float(np.nanmax(np.abs(other[name].values - ds[name].values)))
+           for name in ds.data_vars if np.issubdtype(ds[name].dtype, np.number)}
+    for key, v in ds.attrs.items():
+        if not isinstance(v, str):
+            out[key] = float(np.nanmax(np.abs(np.ravel(other.attrs[key]) - np.ravel(v))))
+    return out
+
+
+def rounding_bound(case: str, name: str, ref, sensitivity: dict) -> float:
+    """The absolute tolerance beyond 1e-12: for an acceleration of a case rebuilt over a
+    section ``a0`` times 1e-12 of the largest displacement it comes from; over a deck the
+    measured sensitivity; else 0."""
+    if name in sensitivity:
+        return sensitivity[name]
     if case not in REBUILT or name not in ACCELERATION_OF:
         return 0.0
     a0 = 1.0 / (BETA * ref.attrs["time_step"] ** 2)
@@ -67,14 +100,15 @@ def test_simulate_gives_the_recorded_result(case):
         ref = ref.load()
     added = set(ds.data_vars) - set(ref.data_vars)  # outputs added since: the supports used (track-life.md s.6.3)
     assert set(ref.data_vars) <= set(ds.data_vars) and all(name.startswith("support_") for name in added), added
+    sensitivity = rounding_bounds(case, ds)
     for name in ref.data_vars:
-        assert_same(name, ds[name].values, ref[name].values, rounding_bound(case, name, ref))
+        assert_same(name, ds[name].values, ref[name].values, rounding_bound(case, name, ref, sensitivity))
     for name in ref.coords:
         assert_same(name, ds[name].values, ref[name].values)
     numeric = {k for k, v in ref.attrs.items() if k not in PROVENANCE and not isinstance(v, str)}
     assert numeric and numeric <= set(ds.attrs)
     for key in numeric:
-        assert_same(key, np.ravel(ds.attrs[key]), np.ravel(ref.attrs[key]), rounding_bound(case, key, ref))
+        assert_same(key, np.ravel(ds.attrs[key]), np.ravel(ref.attrs[key]), rounding_bound(case, key, ref, sensitivity))
     for key in ref.attrs.keys() - PROVENANCE - numeric:
         assert ds.attrs[key] == ref.attrs[key], key
 

@@ -180,7 +180,7 @@ def test_the_loop_builds_the_window_as_build_track_does():
     for k0 in (3, 250, model.window.last_bay - 1):
         ref = _stretch(model.stretch(k0, False), a0, a1)
         st = _stretch(model.stretch(0, False), a0, a1)  # another position's, overwritten
-        rb = _rebuild(model, st, a0, a1)
+        rb = _rebuild(model, st, a0, a1, False)
         win = _window(model, np.array([k0], dtype=np.int64), 1 << 60, True, model.track)
         call(rb, st, win)
         for name in ("RM", "RC", "fwd", "bwd", "s2inv"):

@@ -46,7 +46,7 @@ import scipy.linalg
 from . import kernel
 from .model import CONTACT_HERTZ, Excitation, Model, Train, assemble, build_train, settle_step, step_positions
 from .scenario import SUPPORT_KEYS, Scenario
-from .track import rail_element_matrices, supports_at
+from .track import deck_slots, rail_element_matrices, supports_at
 
 __all__ = ["Train", "build_train", "RawRun", "RunStats", "newmark", "run", "prepare", "RunawayError",
            "irregularity_on_steps", "CHUNK_STEPS"]
@@ -282,8 +282,8 @@ class _Stepper:
         hold = model.front_held and not at_end
         self.track = kernel.Track(_stretch(system, self.a0, self.a1),
                                   _window(model, self.k0, model.next_stop(k0, at_end), hold, system), tm, cols)
-        if model.rebuilds_in_loop and self.rebuild is None:
-            self.rebuild = _rebuild(model, self.track.stretch, self.a0, self.a1)
+        if model.rebuilds_in_loop:  # its work arrays have the size of this stretch's layout
+            self.rebuild = _rebuild(model, self.track.stretch, self.a0, self.a1, model.covers_deck(k0))
 
     def _chunk_buffers(self, n0: int, n1: int) -> np.ndarray:
         """Fresh rows for the kept steps among ``n0 + 1 .. n1`` in every recorder; those steps."""
@@ -369,19 +369,30 @@ class _Stepper:
                         bridge[:, 0].copy(), bridge[:, 1].copy())
 
 
-def _rebuild(model: Model, st: kernel.Stretch, a0: float, a1: float) -> kernel.Rebuild:
-    """The bundle with which the loop rebuilds the window where its supports change: the
-    line's values at every sleeper and the window positions that need their own matrices."""
+def _rebuild(model: Model, st: kernel.Stretch, a0: float, a1: float, places: bool) -> kernel.Rebuild:
+    """The bundle with which the loop rebuilds the window where its supports change or it
+    holds decks: the line's values at every sleeper, its decks, the window positions that
+    need their own matrices; ``places``: the stretch ``st`` has the decks' places."""
     t = model.scenario.track
     values = supports_at(t, np.arange(t.n_bays + 1))
     par = np.ascontiguousarray(np.stack([values[key] for key in SUPPORT_KEYS], axis=1))
-    Ke, Me = rail_element_matrices(t.rail_bending_stiffness, t.rail_mass, t.sleeper_spacing / t.elements_per_bay)
+    h = t.sleeper_spacing / t.elements_per_bay
+    Ke, Me = rail_element_matrices(t.rail_bending_stiffness, t.rail_mass, h)
     own = np.zeros(model.window.last_bay + 1, dtype=np.int64)
     for a, b in model.nonuniform:
         own[max(a, 0):b + 1] = 1
-    bw = (st.RM.shape[1] - 1) // 2
+    nd = len(t.bridges)
+    decks = np.zeros((nd, 3), dtype=np.int64)
+    Kd, Md, dray = np.zeros((nd, 4, 4)), np.zeros((nd, 4, 4)), np.zeros((nd, 2))
+    for j, (br, slot) in enumerate(zip(t.bridges, deck_slots(t))):
+        decks[j] = round(br.start / h), round(br.end / h), slot
+        Kd[j], Md[j] = rail_element_matrices(br.bending_stiffness, br.mass_per_length, h)
+        dray[j] = br.rayleigh()
+    n, bw = st.RM.shape[0], (st.RM.shape[1] - 1) // 2
     return kernel.Rebuild(par, Ke, Me, float(t.rail_damping_alpha), float(t.rail_damping_beta), a0, a1,
-                          int(model.front_held), own, np.zeros((3, st.RM.shape[0], bw + 1)))
+                          int(model.front_held), own, int(places), 2 if t.decks_touch else 1, decks, Kd, Md, dray,
+                          np.full(nd, float(t.ballast_mass) / t.elements_per_bay),
+                          np.zeros((st.node_dof.size, 3), dtype=np.int64), np.zeros((3, n, bw + 1)))
 
 
 def _supports(model: Model, n_dof: int) -> kernel.Supports:

@@ -129,14 +129,17 @@ SleeperSet = namedtuple("SleeperSet", "sl static par void n_env env_node0 env_ra
                                       "forces out")
 #: The full state (track on the stretch, then vehicles) at the chunk's kept steps.
 StateRecord = namedtuple("StateRecord", "D V")
-#: The window's matrices rebuilt in the loop as it moves over supports that change (a track
-#: without decks): per line sleeper ``par`` (line sleepers, 10) the support keys in the order
-#: of ``railvti.supports.SUPPORT_KEYS`` (a shear key: the element to the next sleeper); the rail
+#: The window's matrices rebuilt in the loop as it moves over supports that change or over
+#: decks: per line sleeper ``par`` (line sleepers, 10) the support keys in the order of
+#: ``railvti.supports.SUPPORT_KEYS`` (a shear key: the element to the next sleeper); the rail
 #: element's ``Ke``, ``Me``; the rail's Rayleigh ``alpha``, ``beta``; Newmark's ``a0``, ``a1``;
 #: ``held`` (1: the window's front node is held at rest); ``own[k0]`` (1: the window at first
-#: bay ``k0`` covers a sleeper whose supports differ); work ``ab`` (3, n, bw + 1): K, M, C by
-#: rows of their lower band (``ab[., i, d] = A[i, i - d]``).
-Rebuild = namedtuple("Rebuild", "par Ke Me alpha beta a0 a1 held own ab")
+#: bay ``k0`` needs its own matrices); ``places`` (1: the stretch has the decks' places at
+#: every node, ``slots`` slope places each); per deck its first and last line node and slope
+#: slot (``decks``), element ``Kd``, ``Md``, Rayleigh ``dray`` and ballast lumped on each node
+#: (``lumped``); work: ``flags`` (nodes, 3) and ``ab`` (3, n, bw + 1): K, M, C by rows of their
+#: lower band (``ab[., i, d] = A[i, i - d]``).
+Rebuild = namedtuple("Rebuild", "par Ke Me alpha beta a0 a1 held own places slots decks Kd Md dray lumped flags ab")
 #: The loop's groups of bundles.
 Track = namedtuple("Track", "stretch window motion columns")
 Train = namedtuple("Train", "vehicles motion wheels")
@@ -470,17 +473,77 @@ def assemble_stretch(rb, st, win):
         if s < win.n_bays:
             add_link(K, b, b + win.dpb, par[q, 8])
             add_link(C, b, b + win.dpb, par[q, 9])
+    if rb.places == 1:
+        assemble_decks(rb, st, win)
     if rb.held == 1:
         for h in range(st.node_dof[st.n_el], n):
-            for d in range(bw1):
-                K[h, d] = 0.0
-                M[h, d] = 0.0
-                C[h, d] = 0.0
-                if h + d < n:
-                    K[h + d, d] = 0.0
-                    M[h + d, d] = 0.0
-                    C[h + d, d] = 0.0
-            K[h, 0] = 1.0
+            hold(rb.ab, h)
+
+
+@numba.njit(**_PART)
+def hold(ab, h):
+    """Hold DOF ``h`` at zero: its row and column zero in K, M, C (``ab``), 1 on K's diagonal."""
+    n, bw1 = ab.shape[1], ab.shape[2]
+    for m in range(3):
+        for d in range(bw1):
+            ab[m, h, d] = 0.0
+            if h + d < n:
+                ab[m, h + d, d] = 0.0
+    ab[0, h, 0] = 1.0
+
+
+@numba.njit(**_PART)
+def deck_dof(st, epb, node, place, slot):
+    """A node's deflection (``place`` 0) or slope place ``slot`` (1) in the uniform deck layout:
+    ``u, theta, w, d, phi..`` under a sleeper, ``u, theta, d, phi..`` between."""
+    sleeper = 1 if node % epb == 0 else 0
+    return st.node_dof[node] + 2 + sleeper + (0 if place == 0 else 1 + slot)
+
+
+@numba.njit(**_PART)
+def assemble_decks(rb, st, win):
+    """The decks the window holds whole (elements, damping, the ballast lumped on their
+    nodes; supports pinned), a deck it holds part of at rest, and every deck place no deck
+    uses held, as ``railvti.track.build_track`` does in the uniform layout."""
+    K, M, C = rb.ab[0], rb.ab[1], rb.ab[2]
+    fl = rb.flags  # per node: 0 off the decks, 1 on a whole deck, 2 held; slope slots in use
+    nn = st.n_el + 1
+    epb = win.epb
+    for i in range(nn):
+        for c in range(3):
+            fl[i, c] = 0
+    first = win.k0[0] * epb
+    for j in range(rb.decks.shape[0]):
+        a = rb.decks[j, 0] - first
+        c = rb.decks[j, 1] - first
+        slot = rb.decks[j, 2]
+        if c < 0 or a > nn - 1:
+            continue
+        if a < 0 or c > nn - 1:  # part of it: at rest
+            for i in range(a if a > 0 else 0, (c if c < nn - 1 else nn - 1) + 1):
+                fl[i, 0] = 2
+            continue
+        for e in range(a, c):
+            for r in range(4):
+                i = deck_dof(st, epb, e + r // 2, r % 2, slot)
+                for q in range(r + 1):
+                    k = deck_dof(st, epb, e + q // 2, q % 2, slot)
+                    add_sym(K, i, k, rb.Kd[j, r, q])
+                    add_sym(M, i, k, rb.Md[j, r, q])
+                    add_sym(C, i, k, rb.dray[j, 0] * rb.Md[j, r, q] + rb.dray[j, 1] * rb.Kd[j, r, q])
+        for i in range(a, c + 1):
+            M[deck_dof(st, epb, i, 0, 0), 0] += rb.lumped[j]
+            if fl[i, 0] == 0:
+                fl[i, 0] = 1
+            fl[i, 1 + slot] = 1
+        fl[a, 0] = 2
+        fl[c, 0] = 2
+    for i in range(nn):
+        if fl[i, 0] == 2 or (fl[i, 0] == 0 and i % epb != 0):
+            hold(rb.ab, deck_dof(st, epb, i, 0, 0))
+        for slot in range(rb.slots):
+            if fl[i, 1 + slot] == 0:
+                hold(rb.ab, deck_dof(st, epb, i, 1, slot))
 
 
 @numba.njit(**_PART)

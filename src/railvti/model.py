@@ -464,7 +464,7 @@ class Model:
     def rebuilds_in_loop(self) -> bool:
         """Whether the stepping loop rebuilds the window's matrices itself where its supports
         change (a moving window over a line without decks; ``railvti.kernel.Rebuild``)."""
-        return self.moving and bool(self.nonuniform) and not self.scenario.track.bridges
+        return self.moving and bool(self.nonuniform)
 
     def covers_section(self, k0: int) -> bool:
         """Whether the window with its first bay at ``k0`` covers a section."""
@@ -489,12 +489,31 @@ class Model:
         if not self.moving:
             return _NEVER
         stops = [self.window.last_bay] if self.front_held and not at_end else []
-        for a, b in () if self.rebuilds_in_loop else self.nonuniform:
-            if a <= k0 <= b:
-                stops.append(k0 + 1)
-            elif a > k0:
+        for a, b in self.deck_ranges:  # the window takes up or drops the decks' places
+            if a > k0:
                 stops.append(a)
+            elif b + 1 > k0:
+                stops.append(b + 1)
         return min(stops, default=_NEVER)
+
+    @property
+    def deck_ranges(self) -> list[tuple[int, int]]:
+        """Merged ranges of the window's first bay where it holds a node of a deck (and so has
+        the decks' places)."""
+        t = self.scenario.track
+        if not t.bridges or not self.moving:
+            return []
+        epb, n = t.elements_per_bay, self.window.n_bays
+        h = t.sleeper_spacing / epb
+        spans = sorted((max(0, math.ceil(round(b.start / h) / epb) - n), math.floor(round(b.end / h) / epb))
+                       for b in t.bridges)
+        merged = [list(spans[0])]
+        for a, b in spans[1:]:
+            if a <= merged[-1][1] + 1:
+                merged[-1][1] = max(merged[-1][1], b)
+            else:
+                merged.append([a, b])
+        return [(a, b) for a, b in merged]
 
     def first_stretch(self) -> TrackSystem:
         """The modelled track at the start (``track_static`` is its static state)."""

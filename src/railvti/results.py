@@ -155,7 +155,7 @@ def quasi_static_bridge(model, step: float = 0.05) -> np.ndarray:
     the rail (on a stretch of the line holding the point's deck and 30 m on either side)."""
     import scipy.linalg
 
-    from .track import SELF_WEIGHT_PAD, build_track
+    from .track import build_track, whole_decks
 
     o, sc = model.outputs, model.scenario
     track = sc.track
@@ -164,15 +164,16 @@ def quasi_static_bridge(model, step: float = 0.05) -> np.ndarray:
     X = np.arange(sc.run.start, sc.run.end + step, step)
     x = (X[:, None] - lags[None, :]).ravel()
     out = np.zeros(len(o.bridge_points))
-    stretches = {}  # one stretch and factor per deck
+    stretches = {}  # one stretch and factor per stretch holding a point's deck (and the decks it touches)
     for q in range(len(o.bridge_points)):
         first, last = (int(v) for v in o.bridge_supports[q])
-        if (first, last) not in stretches:
-            k0 = max(0, int(math.floor((first / epb * ls - SELF_WEIGHT_PAD) / ls)))
-            k1 = min(track.n_bays, int(math.ceil((last / epb * ls + SELF_WEIGHT_PAD) / ls)))
-            system = build_track(track, n_bays=k1 - k0, first_bay=k0)
-            stretches[first, last] = k0, system, scipy.linalg.cholesky_banded(system.banded(system.K), lower=True)
-        k0, system, factor = stretches[first, last]
+        lo, hi = whole_decks(track, first / epb * ls, last / epb * ls)
+        k0 = max(0, int(math.floor(lo / ls)))
+        k1 = min(track.n_bays, int(math.ceil(hi / ls)))
+        if (k0, k1) not in stretches:
+            system = build_track(track, n_bays=k1 - k0, first_bay=k0, deck_places=model.moving)  # the run's layout
+            stretches[k0, k1] = system, scipy.linalg.cholesky_banded(system.banded(system.K), lower=True)
+        system, factor = stretches[k0, k1]
         e = int(o.bridge_element[q]) - k0 * epb
         F = np.zeros(system.n_dof)
         np.add.at(F, system.rail_u[[e, e, e + 1, e + 1]] + o.bridge_offsets[q], o.bridge_N[q])

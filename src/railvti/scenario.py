@@ -1325,9 +1325,6 @@ def _line_problems(s: Scenario) -> list[tuple[str, str]]:
         if t.bridge_at(x) is None:
             decks = ", ".join(f"{b.start:g} .. {b.end:g} m" for b in t.bridges)
             add(f"output.bridge_points[{k}]", f"{x:g} m lies on no deck (decks: {decks})")
-    if t.window not in ("auto", "none") and t.decks_touch:
-        add("track.window", "decks that share a support are modelled on the whole line: leave track.window out or "
-            "set \"none\"")
     env = o.envelope
     if isinstance(env, tuple):
         if len(env) != 2:

@@ -127,10 +127,12 @@ class TrackSystem:
     With bridges, a node on a deck also carries the deck's deflection ``d`` and its slope
     ``phi``: ``u, theta, [w, d], phi`` under a sleeper (the sleeper's ballast spring bears on
     the deck: the ``b`` place holds ``d``) and ``u, theta, d, phi`` elsewhere; ``d`` at a
-    support is held at zero.  Where no two decks share a support, every node of the line
-    carries these places (held at zero off the decks), so that the layout is the same in
-    every bay and a window shifts by relabelling; where two do, the node they share has
-    one ``phi`` per deck, the nodes off the decks have none, and the line is modelled whole.
+    support is held at zero.  In the uniform layout (a moving window, a piece of the line for
+    its self-weight state) every node of the line carries these places (held at zero off the
+    decks), so that the layout is the same in every bay and a window shifts by relabelling;
+    where two decks share a support every node carries two slope places, used by alternate
+    decks (:func:`deck_slots`), so that each keeps its own slope there.  The whole line is
+    built without the places off its decks: a node two decks share has one ``phi`` per deck.
 
     The rigid track (``track.model == "rigid"``) has no DOFs: empty arrays, 0 x 0
     matrices, and a rail that does not move.
@@ -550,7 +552,9 @@ def build_track(track: Track, n_bays: int | None = None, first_bay: int = 0,
     # the decks' nodes on the line, and on this stretch (a window may hold part of a deck)
     spans = [(j, int(round(br.start / h)) - first_bay * epb, int(round(br.end / h)) - first_bay * epb)
              for j, br in enumerate(track.bridges)]
-    uniform = (bool(track.bridges) and not track.decks_touch) if deck_places is None else deck_places
+    uniform = bool(track.bridges) if deck_places is None else deck_places
+    n_slots = 2 if track.decks_touch else 1  # slope places per node in the uniform layout
+    slot_of = deck_slots(track)
     spans = [(j, a, c) for j, a, c in spans if c >= 0 and a <= n_nodes - 1]  # the decks it reaches
     if not uniform and any(a < 0 or c > n_nodes - 1 for _, a, c in spans):
         raise ValueError("a stretch of track without the decks' places must hold the decks it reaches whole")
@@ -559,8 +563,8 @@ def build_track(track: Track, n_bays: int | None = None, first_bay: int = 0,
     for _, a, c in spans:
         on_deck[max(a, 0):c + 1] = True
         n_phi[max(a, 0):c + 1] += 1
-    if uniform:  # every node carries a deck's places, on a deck or not: shifts by whole bays relabel
-        size = 4 + carries
+    if uniform:  # every node carries the decks' places, on a deck or not: shifts by whole bays relabel
+        size = 3 + n_slots + carries
     else:
         size = 2 + 2 * carries + (on_deck & ~carries) + n_phi
     start = np.r_[0, np.cumsum(size)[:-1]]
@@ -570,21 +574,25 @@ def build_track(track: Track, n_bays: int | None = None, first_bay: int = 0,
     w, b = start[carries] + 2, start[carries] + 3
     d_of = np.where(carries, start + 3, start + 2)  # a deck node's deflection
     phi_next = np.where(carries, start + 4, start + 3)
+    used = np.zeros((n_nodes, n_slots), dtype=bool)  # the uniform layout's slope places a whole deck uses
     decks, deck_parts, held = [], [], []
-    if uniform:  # the deck places off every deck are held
-        held += list(d_of[~carries & ~on_deck]) + list(phi_next[~on_deck])
+    if uniform:  # the deflection places off every deck are held
+        held += list(d_of[~carries & ~on_deck])
     for j, a, c in spans:
         br = track.bridges[j]
         nodes = np.arange(max(a, 0), min(c, n_nodes - 1) + 1)
+        phi = phi_next[nodes] + slot_of[j] if uniform else phi_next[nodes].copy()
         if not (a >= 0 and c <= n_nodes - 1):
             # a window holds only part of it: that part rests in its self-weight state, as
             # the track beyond the window does (a cut deck would lose its supports' forces)
-            held += list(d_of[nodes]) + (list(phi_next[nodes]) if uniform else [])
-            decks.append(Deck(j, nodes[0] * h, nodes[-1] * h, nodes, d_of[nodes], phi_next[nodes].copy(),
+            held += list(d_of[nodes])
+            decks.append(Deck(j, nodes[0] * h, nodes[-1] * h, nodes, d_of[nodes], phi,
                               np.zeros((0, 4), dtype=int), np.zeros(nodes.size), False))
             continue
-        phi = phi_next[nodes].copy()
-        phi_next[nodes] += 1
+        if uniform:
+            used[nodes, slot_of[j]] = True
+        else:
+            phi_next[nodes] += 1
         d = d_of[nodes]
         el = np.stack([d[:-1], phi[:-1], d[1:], phi[1:]], axis=1)
         Kd, Md = rail_element_matrices(br.bending_stiffness, br.mass_per_length, h)
@@ -593,6 +601,9 @@ def build_track(track: Track, n_bays: int | None = None, first_bay: int = 0,
         decks.append(Deck(j, nodes[0] * h, nodes[-1] * h, nodes, d, phi, el, lumped))
         deck_parts.append((el, Kd, Md, a0, a1, d, lumped))
         held += [d[0], d[-1]]  # pinned supports
+    if uniform:  # the slope places no whole deck uses are held
+        for slot in range(n_slots):
+            held += list(phi_next[~used[:, slot]] + slot)
 
     Ke, Me = rail_element_matrices(track.rail_bending_stiffness, track.rail_mass, h)
     edofs = np.stack([rail_u[:-1], rail_theta[:-1], rail_u[1:], rail_theta[1:]], axis=1)
@@ -623,11 +634,53 @@ def build_track(track: Track, n_bays: int | None = None, first_bay: int = 0,
         M, C, K = D @ M @ D, D @ C @ D, D @ K @ D + sp.diags(1.0 - keep)
         lower = sp.tril(sp.coo_matrix(K + M + C))
         bandwidth = int((lower.row - lower.col).max())
+        if uniform:  # the band of any position of a window in this layout (the loop rebuilds it in place)
+            bandwidth = max(bandwidth, _uniform_bandwidth(epb, n_slots))
     else:
         bandwidth = max(2 * epb + 2, 5)  # the ballast shear spring b_k - b_(k+1), or the rail element for epb = 1
     return TrackSystem(track, node * h, h, rail_u, rail_theta, sleeper_node * h, sleeper_node, w, b,
                        sp.csr_matrix(M), sp.csr_matrix(C), sp.csr_matrix(K), bandwidth, sv, int(first_bay),
                        tuple(decks), np.asarray(held, dtype=int))
+
+
+def whole_decks(track: Track, lo: float, hi: float, pad: float | None = None) -> tuple[float, float]:
+    """The stretch ``lo .. hi`` (m) grown until it holds every deck it reaches whole, with
+    ``pad`` m of track beyond each (default :data:`SELF_WEIGHT_PAD`; decks that share
+    supports: the whole chain)."""
+    pad = SELF_WEIGHT_PAD if pad is None else pad
+    grown = True
+    while grown:
+        grown = False
+        for b in track.bridges:
+            if b.start <= hi and b.end >= lo and (b.start - pad < lo or b.end + pad > hi):
+                lo, hi = min(lo, b.start - pad), max(hi, b.end + pad)
+                grown = True
+    return lo, hi
+
+
+def _uniform_bandwidth(epb: int, n_slots: int) -> int:
+    """The lower half-bandwidth of every coupling the uniform deck layout can hold: the
+    ballast shear between sleepers (a bay's DOFs), a rail element, a deck element from a
+    node's ``d`` to the next node's last slope place."""
+    size = [4 + n_slots] + [3 + n_slots] * (epb - 1)  # a sleeper node, then the nodes between
+    out = sum(size)
+    for i in range(epb):
+        here, nxt = size[i], size[(i + 1) % epb]
+        d_off = 3 if i == 0 else 2
+        nxt_phi = 4 if (i + 1) % epb == 0 else 3
+        out = max(out, here + 1, here - d_off + nxt_phi + n_slots - 1)
+    return out
+
+
+def deck_slots(track: Track) -> np.ndarray:
+    """Which of a node's slope places each deck uses in the uniform layout: 0, or where
+    decks share supports 0 and 1 alternately along the line (two decks on one support
+    each keep their own slope there)."""
+    order = np.argsort([b.start for b in track.bridges], kind="stable")
+    slot = np.zeros(len(track.bridges), dtype=np.int64)
+    if track.decks_touch:
+        slot[order] = np.arange(len(order)) % 2
+    return slot
 
 
 @dataclass(frozen=True, eq=False)
@@ -842,10 +895,7 @@ class SelfWeight:
         i = 0
         while i < xs.size:
             j = int(np.searchsorted(xs, xs[i] + _SELF_WEIGHT_PIECE, side="right"))
-            lo, hi = xs[i] - SELF_WEIGHT_PAD, xs[j - 1] + SELF_WEIGHT_PAD
-            for b in self.track.bridges:  # a piece holds the decks it reaches whole, and their pads
-                if b.start <= hi and b.end >= lo:
-                    lo, hi = min(lo, b.start - SELF_WEIGHT_PAD), max(hi, b.end + SELF_WEIGHT_PAD)
+            lo, hi = whole_decks(self.track, xs[i] - SELF_WEIGHT_PAD, xs[j - 1] + SELF_WEIGHT_PAD)
             k0 = max(0, int(math.floor(lo / ls)))
             k1 = min(line, int(math.ceil(hi / ls)))
             system, u = self._solve(k0, k1)

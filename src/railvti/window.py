@@ -115,8 +115,10 @@ def _auto_bays(track, lags) -> int:
 def deck_margin(track) -> float:
     """m the window's margins grow by on a line with decks: the longest span, so that a deck
     lies whole in the window (and moves) from before the first wheel reaches it until the
-    last has left it by the usual margin; a deck the window holds only part of rests."""
-    return max((b.span for b in track.bridges), default=0.0)
+    last has left it by the usual margin; a deck the window holds only part of rests.  Where
+    decks share supports, twice that: the deck the train is on and its neighbours are whole
+    (a neighbour at rest on the shared support would hold the deck's end there)."""
+    return max((b.span for b in track.bridges), default=0.0) * (2 if track.decks_touch else 1)
 
 
 def choose_window(track, lags) -> TrackWindow | None:
@@ -133,7 +135,7 @@ def choose_window(track, lags) -> TrackWindow | None:
         return None
     line = track.n_bays
     ls = track.sleeper_spacing
-    if track.window == "none" or track.decks_touch:  # decks sharing a support: the whole line
+    if track.window == "none":
         return TrackWindow(line, line, ls)
     if track.window == "auto":
         n = _auto_bays(track, lags)
@@ -159,7 +161,8 @@ def window_problem(track, lags) -> str | None:
     need = _span(lags) + 2 * (MIN_MARGIN + extra) + track.sleeper_spacing
     if extra and front < MIN_MARGIN + extra:
         return (f"{track.window:g} m cannot hold the train ({_span(lags):g} m from its first to its last wheelset) "
-                f"with {MIN_MARGIN:g} m of track plus the longest deck ({extra:g} m) ahead of and behind it, which "
+                f"with {MIN_MARGIN:g} m of track plus {'twice ' if track.decks_touch else ''}the longest deck "
+                f"({extra:g} m{', as decks share supports' if track.decks_touch else ''}) ahead of and behind it, which "
                 f"a deck needs to move whole while the train is on it: give at least {math.ceil(need):g} m, "
                 "\"auto\" or \"none\"")
     if front < MIN_MARGIN:
