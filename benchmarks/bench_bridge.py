@@ -53,7 +53,7 @@ def main() -> None:
     runs = [(False, 1, "auto"), (True, 1, "auto")]
     if args.viaduct:
         runs = [(False, 1, "auto"), (True, args.viaduct, "auto"), (True, args.viaduct, "none")]
-    railvti.simulate(scenario(0.6, True, max(1, args.viaduct), "none").with_key("run.end", 130.0))  # compile
+    railvti.simulate(scenario(0.6, True, 2 if args.viaduct else 1, "none").with_key("run.end", 130.0))  # compile
     for deck, spans, window in runs:
         sc = scenario(args.km, deck, spans, window)
         best = None

@@ -391,7 +391,7 @@ def _rebuild(model: Model, st: kernel.Stretch, a0: float, a1: float, places: boo
     n, bw = st.RM.shape[0], (st.RM.shape[1] - 1) // 2
     return kernel.Rebuild(par, Ke, Me, float(t.rail_damping_alpha), float(t.rail_damping_beta), a0, a1,
                           int(model.front_held), own, int(places), 2 if t.decks_touch else 1, decks, Kd, Md, dray,
-                          np.full(nd, float(t.ballast_mass) / t.elements_per_bay),
+                          np.full(nd, float(t.ballast_mass) / t.elements_per_bay), int(t.scattered and not places),
                           np.zeros((st.node_dof.size, 3), dtype=np.int64), np.zeros((3, n, bw + 1)))
 
 

@@ -137,9 +137,11 @@ StateRecord = namedtuple("StateRecord", "D V")
 #: bay ``k0`` needs its own matrices); ``places`` (1: the stretch has the decks' places at
 #: every node, ``slots`` slope places each); per deck its first and last line node and slope
 #: slot (``decks``), element ``Kd``, ``Md``, Rayleigh ``dray`` and ballast lumped on each node
-#: (``lumped``); work: ``flags`` (nodes, 3) and ``ab`` (3, n, bw + 1): K, M, C by rows of their
-#: lower band (``ab[., i, d] = A[i, i - d]``).
-Rebuild = namedtuple("Rebuild", "par Ke Me alpha beta a0 a1 held own places slots decks Kd Md dray lumped flags ab")
+#: (``lumped``); ``line_keyed`` (1: the cached columns are keyed by line node and carried over
+#: each shift, where the window is rebuilt nearly everywhere); work: ``flags`` (nodes, 3) and
+#: ``ab`` (3, n, bw + 1): K, M, C by rows of their lower band (``ab[., i, d] = A[i, i - d]``).
+Rebuild = namedtuple("Rebuild", "par Ke Me alpha beta a0 a1 held own places slots decks Kd Md dray lumped line_keyed "
+                                 "flags ab")
 #: The loop's groups of bundles.
 Track = namedtuple("Track", "stretch window motion columns")
 Train = namedtuple("Train", "vehicles motion wheels")
@@ -298,13 +300,14 @@ def inverse_column(st, col, span, dof, other):
     col[dof] = 1.0
     if other >= 0:
         col[other] = -1.0
-    lo, hi = column_solve(st.fwd, st.bwd, st.s2inv, col, dof if other < 0 or dof < other else other,
-                          dof if dof > other else other)
+    first, last = column_solve(st.fwd, st.bwd, st.s2inv, col, dof if other < 0 or dof < other else other,
+                               dof if dof > other else other)
     big = 0.0
-    for i in range(lo, hi):
+    for i in range(first, last):
         if abs(col[i]) > big:
             big = abs(col[i])
     tol = COLUMN_TOL * big
+    lo, hi = first, last
     while lo < hi and abs(col[lo]) <= tol:
         lo += 1
     while hi > lo and abs(col[hi - 1]) <= tol:
@@ -610,9 +613,12 @@ def locate(x, h, n_el, N):
 
 
 @numba.njit(**_PART)
-def wheels_on_stretch(xl, st, win, wh, cols, counts):
+def wheels_on_stretch(xl, st, win, wh, cols, counts, base):
     """Each wheel's element and Hermite vector on the stretch, and the columns of ``A_t^-1``
-    at the element's nodes (computed where the ring does not hold them yet)."""
+    at the element's nodes (computed where the ring does not hold them yet).  The ring is
+    keyed by the node's index plus ``base``: 0 (the stretch's node: a uniform window's
+    matrices are the same wherever it stands) or the window's first line node (the line's
+    node, where the loop rebuilds the window at every bay, :func:`shift_columns`)."""
     xw0 = win.k0[0] * win.ls
     R = cols.tag.shape[1]
     for s in range(wh.lags.shape[0]):
@@ -620,13 +626,46 @@ def wheels_on_stretch(xl, st, win, wh, cols, counts):
         wh.el[s] = e
         for m in range(2):
             node = e + m
-            sl = node % R
-            if cols.tag[s, sl] != node:
+            key = node + base
+            sl = key % R
+            if cols.tag[s, sl] != key:
                 counts[2] += 2
                 for c in range(2):
                     inverse_column(st, cols.ring[s, sl, c], cols.span[s, sl, c], st.node_dof[node] + c, -1)
-                cols.tag[s, sl] = node
+                cols.tag[s, sl] = key
             wh.slot[s, m] = sl
+
+
+@numba.njit(**_PART)
+def shift_columns(cols, shift, dpb, bw):
+    """Carry the cached columns (keyed by line node) over a shift of the window by ``shift``
+    DOFs (whole bays of ``dpb``): each moves down by ``shift``.  A column is kept only where
+    it is zero (below ``COLUMN_CUT`` of its largest, :func:`column_solve`) within reach of
+    what the shift changes: the bays that leave, the new rear node, the former front node
+    and the bays that enter; there the new window's column is the old one (the window's
+    matrices differ nowhere else).  The others are dropped, to be computed anew."""
+    nw, R = cols.tag.shape
+    n = cols.ring.shape[3]
+    for s in range(nw):
+        for sl in range(R):
+            if cols.tag[s, sl] < 0:
+                continue
+            keep = True
+            for c in range(2):
+                lo, hi = cols.span[s, sl, c, 0], cols.span[s, sl, c, 1]
+                if lo < shift + dpb + bw or hi > n - 2 * dpb - bw:
+                    keep = False
+            if not keep:
+                cols.tag[s, sl] = -1
+                continue
+            for c in range(2):
+                v = cols.ring[s, sl, c]
+                for i in range(n - shift):
+                    v[i] = v[i + shift]
+                for i in range(n - shift, n):
+                    v[i] = 0.0
+                cols.span[s, sl, c, 0] -= shift
+                cols.span[s, sl, c, 1] -= shift
 
 
 @numba.njit(**_PART)
@@ -1169,14 +1208,19 @@ def steps(n_first, n_start, n_last, rt, sch, track, train, solve, rec, sup, ss, 
                 k_before = win.k0[0]
                 if shift_window(win, tm, xl):
                     return -1, n
-                if rb is not None and win.k0[0] != k_before and (rb.own[win.k0[0]] or rb.own[k_before]):
-                    rebuild_stretch(rb, st, win)
-                    cols.tag[:] = -1  # the cached columns were those of the previous matrices
-                    if sup is not None:
-                        sup.tag[:] = -1
-                    counts[5] += 1
+                if rb is not None and win.k0[0] != k_before:
+                    if rb.line_keyed == 1:
+                        shift_columns(cols, (win.k0[0] - k_before) * win.dpb, win.dpb, (st.RM.shape[1] - 1) // 2)
+                    if rb.own[win.k0[0]] or rb.own[k_before]:
+                        rebuild_stretch(rb, st, win)
+                        if rb.line_keyed == 0:
+                            cols.tag[:] = -1  # the cached columns were those of the previous matrices
+                        if sup is not None:
+                            sup.tag[:] = -1
+                        counts[5] += 1
             track_load(sch, st, tm)
-            wheels_on_stretch(xl, st, win, wh, cols, counts)
+            wheels_on_stretch(xl, st, win, wh, cols, counts,
+                              win.k0[0] * win.epb if rb is not None and rb.line_keyed == 1 else 0)
             if sup is not None:
                 supports_on_stretch(st, win, sup, counts)
         vehicle_load(sch, veh, vm)
