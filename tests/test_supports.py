@@ -316,3 +316,30 @@ def test_supports_command_writes_the_table_and_the_figure(tmp_path):
     assert (tmp_path / "f.png").stat().st_size > 10_000
     check = CliRunner().invoke(main, ["check", str(path)])
     assert check.exit_code == 0 and "random field" in check.output, check.output
+
+
+def test_an_ensemble_varies_the_fields_seed(tmp_path):
+    """``[ensemble] key = "track.random[0].seed"``: each member draws its own formation field
+    (both tables of the shared field follow the first table's seed), and the ensemble's mean
+    is numpy's over the members' rows."""
+    import tomli_w
+
+    from railvti.sweep import load_sweep, run_sweep
+
+    from railvti.presets import preset_path
+
+    d = railvti.load_scenario(preset_path("support-variability")).to_dict()
+    d["run"].update(end=70.0, time_step=4e-4)
+    (tmp_path / "base.toml").write_text(tomli_w.dumps(d))
+    (tmp_path / "sweep.toml").write_text(tomli_w.dumps(
+        {"base": "base.toml", "ensemble": {"key": "track.random[0].seed", "count": 3}}))
+    sweep = load_sweep(tmp_path / "sweep.toml")
+    seeds = [c.scenario.track.random[0].seed for c in sweep.cases]
+    assert seeds == [1, 2, 3]
+    fields = [line_supports(c.scenario.track)["subgrade_stiffness"] for c in sweep.cases]
+    assert not np.array_equal(fields[0], fields[1])
+    summary = run_sweep(sweep, tmp_path / "out", workers=1)
+    values = np.array([r["max_contact_force"] for r in summary.rows], dtype=float)
+    assert np.unique(values).size == 3
+    mean = summary.ensemble.table("mean")
+    assert float(mean[0]["max_contact_force"]) == pytest.approx(values.mean(), rel=1e-12)
