@@ -50,11 +50,24 @@ def test_report_is_self_contained_and_holds_the_files_numbers(report):
     assert 'name = &quot;main job' in text  # the scenario's text, escaped
 
 
+#: Set by ``.ci/run``: in CI the browser must be there, and its absence fails the test.
+REQUIRE_BROWSER = os.environ.get("RAILVTI_REQUIRE_BROWSER") == "1"
+
+
+def _no_browser(why: str) -> None:
+    """Fail in CI (``RAILVTI_REQUIRE_BROWSER=1``), skip elsewhere, saying why."""
+    if REQUIRE_BROWSER:
+        pytest.fail(f"{why} (RAILVTI_REQUIRE_BROWSER=1: CI must load the report in a browser)")
+    pytest.skip(f"{why}; skipped on this machine (CI sets RAILVTI_REQUIRE_BROWSER=1 and fails instead)")
+
+
 def test_report_loads_in_a_headless_browser_with_every_figure_visible(report):
-    sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is in the test extras: "
-                                   'pip install -e ".[test]"')
+    try:
+        from playwright import sync_api
+    except ImportError:
+        _no_browser('no playwright: it is in the test extras (pip install -e ".[test]")')
     if CHROMIUM is None:
-        pytest.skip("no chromium: .ci/run installs Debian's chromium (apt-get install chromium)")
+        _no_browser("no chromium: .ci/run installs Debian's chromium (apt-get install chromium)")
     result, page_path = report
     ds = railvti.read_result(result)
     errors, requests = [], []
