@@ -313,6 +313,17 @@ if os.environ.get("RAILVTI_TEST_SLOW_CASE"):
         time.sleep(float(os.environ["RAILVTI_TEST_SLOW_CASE"]))
         return _simulate(scenario)
     _r.simulate = _slow
+if os.environ.get("RAILVTI_TEST_GATE"):  # every case after the first waits until the gate file exists
+    import glob
+    import time
+    import railvti.results as _r
+    _gated = _r.simulate
+    def _wait(scenario):
+        cases = os.path.join(os.environ["RAILVTI_TEST_CASES"], "*.json")
+        while glob.glob(cases) and not os.path.exists(os.environ["RAILVTI_TEST_GATE"]):
+            time.sleep(0.01)
+        return _gated(scenario)
+    _r.simulate = _wait
 """
 
 
@@ -340,17 +351,19 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path, sig, uninterrupte
     hook = tmp_path / "hook"
     hook.mkdir()
     (hook / "sitecustomize.py").write_text(SLOW_SITECUSTOMIZE)
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(hook), os.environ.get("PYTHONPATH", "")]),
-               RAILVTI_TEST_SLOW_CASE="0.4")
     out = tmp_path / "killed"
+    gate = tmp_path / "gate"  # the cases after the first wait for it: the signal comes mid-sweep however slow the machine
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(hook), os.environ.get("PYTHONPATH", "")]),
+               RAILVTI_TEST_GATE=str(gate), RAILVTI_TEST_CASES=str(out / "cases"))
     proc = subprocess.Popen(_sweep_cmd(path, out), env=env, start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 120  # a bound on a hang, not a speed target
         while not list((out / "cases").glob("*.json")) and time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.01)
         os.killpg(proc.pid, sig)  # like Ctrl-C in a terminal: the whole (our own) process group
-        _, err = proc.communicate(timeout=30)
+        gate.touch()  # a case caught running may finish (Ctrl-C lets it); none after it starts
+        _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
