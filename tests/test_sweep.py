@@ -305,14 +305,6 @@ def test_lost_dask_scheduler_stops_the_sweep_with_a_message(tmp_path, monkeypatc
 
 SLOW_SITECUSTOMIZE = """
 import os
-if os.environ.get("RAILVTI_TEST_SLOW_CASE"):
-    import time
-    import railvti.results as _r
-    _simulate = _r.simulate
-    def _slow(scenario):
-        time.sleep(float(os.environ["RAILVTI_TEST_SLOW_CASE"]))
-        return _simulate(scenario)
-    _r.simulate = _slow
 if os.environ.get("RAILVTI_TEST_GATE"):  # every case after the first waits until the gate file exists
     import glob
     import time
