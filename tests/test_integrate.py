@@ -106,7 +106,12 @@ def harmonic_input(sc, wavelength, amplitude, ramp_time=4.0):
 
 def frequency_response(sc, wavelength, amplitude, kh):
     """Complex amplitudes of the vehicle DOFs: (K + K_c - w^2 M + i w C) X = K_c r (phase delays),
-    for r_s = Im(a e^{i(w t - 2 pi lag / wavelength)}) (start is a whole number of wavelengths)."""
+    for r_s = Im(a e^{i(w t - 2 pi lag / wavelength)}) (start is a whole number of wavelengths).
+
+    This is the package's own ``vehicle.rigid_track_response`` on the package's ``build_vehicle``
+    matrices: it shares the assembly with the run, so a comparison with it is a consistency check
+    (integrator against the frequency domain on the same matrices).  The independent oracle is
+    :func:`hand_built_rigid_vehicle`."""
     train = build_train(sc)
     w, X = rigid_track_response(train.vehicles[0], kh, sc.wheelset_lags, 2 * np.pi / wavelength, sc.run.speed_ms)
     return amplitude * X, train, float(w)
@@ -120,7 +125,77 @@ def fitted_amplitude(t, y, w, t_from):
     return a + 1j * b  # Im((a + ib) e^{iwt}) = a sin wt + b cos wt
 
 
-def test_rigid_vehicle_harmonic_irregularity_matches_frequency_domain(example_dict):
+def hand_built_rigid_vehicle(p, hertz_constant, g, wavenumber, w):
+    """Independent oracle: the whole vehicle (not the package's half system) assembled here from the
+    scenario's numbers, 10 DOFs: car body bounce z_c and pitch t_c about its centre, each bogie's
+    bounce and pitch, the four wheelsets' bounce; displacement at x forward of a centre is z + x t.
+    Wheelset s meets r_s = e^{i(w t - Omega lag_s)} through its two wheels' linearised Hertz springs,
+    2 K_H with K_H = 3 P0^(1/3) / (2 G) at the static wheel load P0 = (m_c + 2 m_b + 4 m_w) g / 8
+    (the mass centre is at the middle, so every wheel carries an eighth of the weight).
+    Returns the complex amplitudes of (z_c, t_c, z_b1, t_b1, z_b2, t_b2, z_w1..4) per unit r and K_H."""
+    mc, Jc, mb, Jb, mw = (p[k] for k in ("carbody_mass", "carbody_pitch_inertia", "bogie_mass",
+                                         "bogie_pitch_inertia", "wheelset_mass"))
+    lb, lw = p["bogie_half_distance"], p["wheelbase_half"]
+    ks, cs, kp, cp = (p[k] for k in ("secondary_stiffness", "secondary_damping", "primary_stiffness",
+                                     "primary_damping"))
+    kh = 1.5 * ((mc + 2 * mb + 4 * mw) * g / 8) ** (1 / 3) / hertz_constant
+    n = 10
+    M = np.diag([mc, Jc, mb, Jb, mb, Jb, mw, mw, mw, mw])
+    K, C = np.zeros((n, n)), np.zeros((n, n))
+    for j, xb in enumerate((lb, -lb)):  # bogie j under the body at x = xb: one secondary spring
+        d = np.zeros(n)
+        d[[0, 1, 2 + 2 * j]] = 1.0, xb, -1.0
+        K += ks * np.outer(d, d)
+        C += cs * np.outer(d, d)
+        for i, xw in enumerate((lw, -lw)):  # its wheelsets at xw from its centre: one primary each
+            d = np.zeros(n)
+            d[[2 + 2 * j, 3 + 2 * j, 6 + 2 * j + i]] = 1.0, xw, -1.0
+            K += kp * np.outer(d, d)
+            C += cp * np.outer(d, d)
+    lags = np.array([0.0, 2 * lw, 2 * lb, 2 * lb + 2 * lw])
+    wheels = np.arange(6, 10)
+    K[wheels, wheels] += 2 * kh
+    F = np.zeros(n, complex)
+    F[wheels] = 2 * kh * np.exp(-1j * wavenumber * lags)
+    return np.linalg.solve(K - w**2 * M + 1j * w * C, F), kh
+
+
+def test_rigid_vehicle_harmonic_irregularity_against_hand_built_system(example_dict):
+    """The time integration against the 10-DOF whole vehicle on a rigid track assembled in the test
+    (:func:`hand_built_rigid_vehicle`), solved in the frequency domain with numpy."""
+    sc = rigid_track_scenario(example_dict)
+    p = example_dict["vehicles"][0]
+    wavelength, amp = 30.0, 1e-3
+    r, t = harmonic_input(sc, wavelength, amp)
+    raw = run(sc, irregularity_under_wheels=r)
+    Omega, dt = 2 * np.pi / wavelength, sc.run.time_step
+    omega = Omega * sc.run.speed_ms
+    # the contact stiffness is the closed form at the hand-computed wheel load (same formula, exact)
+    X, kh = hand_built_rigid_vehicle(p, example_dict["contact"]["constant"], sc.run.gravity, Omega, omega)
+    np.testing.assert_allclose(raw.contact_stiffness, kh, rtol=1e-12)
+    t_from = 20.0  # the bounce transient (zeta 0.075 at 0.81 Hz) has decayed by e^-7.6 = 5e-4
+    fit = lambda y: fitted_amplitude(t, y - y[0], omega, t_from)  # noqa: E731
+    # (1) The continuous steady state.  Average-acceleration Newmark shifts the frequency by
+    # (omega dt)^2 / 12 = 8e-5; near the bounce resonance (zeta 0.075) the amplitude's logarithmic
+    # slope in frequency is at most 1 / (2 zeta) ~ 7, so the amplitudes may differ by up to 6e-4: 1e-3.
+    assert abs(fit(raw.carbody_displacement[:, 0, 0]) - amp * X[0]) < 1e-3 * abs(amp * X[0])
+    # (2) The trapezoidal rule's exact steady state: the continuous response at the bilinear-warped
+    # frequency w = (2/dt) tan(omega dt / 2), sampled at omega.  Only the remnant of the start
+    # transient (5e-4 of an amplitude the 4 s ramp keeps small) is left between them: 2e-4.
+    w = 2 / dt * np.tan(omega * dt / 2)
+    Xw = amp * hand_built_rigid_vehicle(p, example_dict["contact"]["constant"], sc.run.gravity, Omega, w)[0]
+    assert abs(fit(raw.carbody_displacement[:, 0, 0]) - Xw[0]) < 2e-4 * abs(Xw[0])  # point 0 is L/2
+    for j in range(2):
+        assert abs(fit(raw.bogie_displacement[:, 0, j]) - Xw[2 + 2 * j]) < 2e-4 * abs(Xw[2 + 2 * j])
+    for s in range(4):
+        assert abs(fit(raw.wheelset_displacement[:, s]) - Xw[6 + s]) < 2e-4 * abs(Xw[6 + s])
+    acc = fitted_amplitude(t, raw.carbody_acceleration[:, 0, 0], omega, t_from)
+    assert abs(acc + w**2 * Xw[0]) < 2e-4 * abs(w**2 * Xw[0])
+
+
+def test_rigid_vehicle_harmonic_irregularity_consistent_with_rigid_track_response(example_dict):
+    """Consistency check: the run against the package's own frequency-domain solution on the same
+    ``build_vehicle`` matrices (the independent oracle is the hand-built test above)."""
     sc = rigid_track_scenario(example_dict)
     wavelength, amp = 30.0, 1e-3
     r, t = harmonic_input(sc, wavelength, amp)
