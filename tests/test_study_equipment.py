@@ -10,6 +10,12 @@ cross terms vanish exactly, and the sampled average-acceleration Newmark scheme 
 trapezoidal rule) has the steady state of the continuous system at the warped frequency
 ``(2/dt) tan(omega dt / 2)``.  What is left between the time and frequency domains is the
 start transient, which a smooth ramp of the profile and 20 s of decay make negligible.
+
+``rigid_track_mean_square`` shares ``build_vehicle`` with the run, so the comparisons with it
+are consistency checks (named so).  The independent oracles are built in this file: the
+whole vehicle on a rigid track assembled from the scenario's numbers and the free-free beam's
+closed-form modes (:func:`hand_built_centre_acceleration`), and Den Hartog's fixed points of
+the two-DOF absorber (:func:`test_den_hartog_fixed_points_of_the_package_absorber`).
 """
 
 import math
@@ -20,11 +26,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 import railvti
 from railvti.comfort import comfort_indices
 from railvti.integrate import irregularity_on_steps, run
+from railvti.irregularity import build_profile
 from railvti.tuning import dva_tuning, refine_minimum, rigid_track_mean_square
+from railvti.vehicle import build_vehicle
 
 from conftest import PRESETS
 
@@ -99,8 +108,143 @@ def test_dva_tuning_values():
     assert v.equipment[0].damping_ratio == pytest.approx(d.damping_ratio, abs=1e-4)
 
 
+def free_free_beam_modes(length, n):
+    """Closed-form bending modes of the free-free uniform beam: cos(bL) cosh(bL) = 1 and
+    Y = cosh bx + cos bx - s (sinh bx + sin bx), s = (cosh bL - cos bL) / (sinh bL - sin bL),
+    scaled here by quadrature to integral Y^2 = L (Blevins, Formulas for natural frequency, t.8-1)."""
+    out = []
+    xq = np.linspace(0.0, length, 20001)
+    for k in range(1, n + 1):
+        bl = brentq(lambda x: math.cos(x) * math.cosh(x) - 1.0, (k + 0.5) * math.pi - 0.3, (k + 0.5) * math.pi + 0.3)
+        b = bl / length
+        s = (math.cosh(bl) - math.cos(bl)) / (math.sinh(bl) - math.sin(bl))
+        shape = lambda x, b=b, s=s: np.cosh(b * x) + np.cos(b * x) - s * (np.sinh(b * x) + np.sin(b * x))  # noqa: E731
+        y2 = shape(xq) ** 2
+        norm = math.sqrt(length / (np.sum(y2[1:] + y2[:-1]) * (xq[1] - xq[0]) / 2))
+        out.append((bl, lambda x, f=shape, c=norm: c * f(x)))
+    return out
+
+
+def hand_built_centre_acceleration(v, hertz_constant, g, wavenumber, speed, dt):
+    """Independent oracle: complex car body centre acceleration per metre of irregularity of
+    each harmonic, for the whole vehicle (not the package's half system) on a rigid track,
+    assembled here: car body bounce, pitch about L/2 and N free-free modes (modal mass m_c,
+    stiffness m_c w_n^2, w_n = (b_n L)^2 / L^2 sqrt(EI L / m_c), damping 2 zeta w_n m_c), the
+    item on its spring k = m_e (2 pi f_e)^2 and damper 2 zeta_e sqrt(k m_e) to the body at x_e,
+    the bogies (bounce, pitch) on their secondary springs at L/2 +- l_b, the wheelsets on their
+    primary springs at +- l_w, and two wheels' linearised Hertz springs 2 K_H per wheelset,
+    K_H = 3 P0^(1/3) / (2 G), P0 = one eighth of the weight (all masses at L/2).  The frequency
+    is the trapezoidal rule's warped one, (2/dt) tan(omega dt / 2)."""
+    L, mc = v.carbody_length, v.carbody_mass
+    modes = free_free_beam_modes(L, v.flexible_modes)
+    e = v.equipment[0]
+    ne = 2 + len(modes)  # the equipment's DOF
+    ib, iw = ne + 1, ne + 5  # the first bogie and wheelset DOFs
+    n = iw + 4
+    M, K, C = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
+    M[0, 0], M[1, 1] = mc, v.carbody_pitch_inertia
+    for i, (bl, _) in enumerate(modes):
+        wn = bl**2 / L**2 * math.sqrt(v.carbody_bending_stiffness * L / mc)
+        M[2 + i, 2 + i], K[2 + i, 2 + i], C[2 + i, 2 + i] = mc, mc * wn**2, 2 * v.modal_damping * wn * mc
+
+    def body(x):
+        return np.r_[1.0, x - L / 2, [Y(x) for _, Y in modes], np.zeros(n - ne)]
+
+    def link(d, k, c):
+        K[...] += k * np.outer(d, d)
+        C[...] += c * np.outer(d, d)
+
+    M[ne, ne] = e.mass
+    ke = e.mass * (2 * math.pi * e.frequency) ** 2
+    d = -body(e.position)
+    d[ne] += 1.0
+    link(d, ke, 2 * e.damping_ratio * math.sqrt(ke * e.mass))
+    for j, xb in enumerate((L / 2 + v.bogie_half_distance, L / 2 - v.bogie_half_distance)):
+        M[ib + 2 * j, ib + 2 * j], M[ib + 2 * j + 1, ib + 2 * j + 1] = v.bogie_mass, v.bogie_pitch_inertia
+        d = body(xb)
+        d[ib + 2 * j] -= 1.0
+        link(d, v.secondary_stiffness, v.secondary_damping)
+        for i, xw in enumerate((v.wheelbase_half, -v.wheelbase_half)):
+            d = np.zeros(n)
+            d[[ib + 2 * j, ib + 2 * j + 1, iw + 2 * j + i]] = 1.0, xw, -1.0
+            link(d, v.primary_stiffness, v.primary_damping)
+    weight = (mc + e.mass + 2 * v.bogie_mass + 4 * v.wheelset_mass) * g
+    kh = 1.5 * (weight / 8) ** (1 / 3) / hertz_constant
+    wheels = np.arange(iw, n)
+    M[wheels, wheels] = v.wheelset_mass
+    K[wheels, wheels] += 2 * kh
+    lb, lw = v.bogie_half_distance, v.wheelbase_half
+    lags = np.array([0.0, 2 * lw, 2 * lb, 2 * lb + 2 * lw])
+    w = 2 / dt * np.tan(wavenumber * speed * dt / 2)
+    F = np.zeros((len(w), n), complex)
+    F[:, wheels] = 2 * kh * np.exp(-1j * wavenumber[:, None] * lags)
+    Z = K - w[:, None, None] ** 2 * M + 1j * w[:, None, None] * C
+    X = np.linalg.solve(Z, F[..., None])[..., 0]
+    return -(w**2) * (X @ body(L / 2))
+
+
+@pytest.mark.parametrize("ratio,zeta", [(0.6, 0.1), ("dva", "dva")])
+def test_rms_equals_the_hand_built_vehicle(base, ratio, zeta):
+    """The time-domain r.m.s. against the 15-DOF whole vehicle assembled in the test."""
+    dva = dva_tuning(base.vehicles[0])
+    if ratio == "dva":
+        ratio, zeta = dva.frequency_ratio, dva.damping_ratio
+    sc = tuned(base, ratio, zeta)
+    profile = build_profile(sc.irregularity)  # the input: amplitudes a_k of the harmonics Omega_k
+    H = hand_built_centre_acceleration(sc.vehicles[0], sc.contact.hertz_constant, sc.run.gravity, profile.omega,
+                                       sc.run.speed_ms, sc.run.time_step)
+    exact = math.sqrt(np.sum(profile.amplitude**2 * np.abs(H) ** 2) / 2)
+    # over whole common periods the cross terms vanish; what is left is the start transient,
+    # decayed as e^{-zeta w t} (bounce, zeta 0.073 at 0.79 Hz: e^{-7} after 20 s) from the small
+    # remainder the ramp leaves: 1e-4 (found 8e-6 and 7e-6)
+    assert rms(steady_centre_acceleration(sc)) == pytest.approx(exact, rel=1e-4)
+
+
+def test_den_hartog_fixed_points_of_the_package_absorber():
+    """The package's car body (one bending mode, undamped) with the item on its mount, free-free
+    without rigid modes, is Den Hartog's two-DOF absorber: a primary of mass m_c / Y_1(L/2)^2 and
+    the item.  Tuned to f_e / f_1 = 1/(1+mu) with mu and f_1 from the closed-form mode, the
+    response to a harmonic force at the centre passes, whatever the mount's damping, through
+    the two fixed points g^2 = w^2 / w_1^2, the roots of
+    g^4 - 2 g^2 (1 + (1+mu) f^2) / (2+mu) + 2 f^2 / (2+mu) = 0, at the height
+    |x / x_st| = sqrt(1 + 2/mu) (Den Hartog, Mechanical Vibrations, 4th ed. 1956, s.3.3)."""
+    sc = railvti.load_scenario(PRESETS / "paper-equipment.toml")
+    sc = sc.with_key("vehicles[0].flexible_modes", 1).with_key("vehicles[0].modal_damping", 0.0)
+    v = sc.vehicles[0]
+    L = v.carbody_length
+    (bl, Y), = free_free_beam_modes(L, 1)
+    y = float(Y(L / 2))
+    mu = v.equipment[0].mass * y**2 / v.carbody_mass
+    w1 = bl**2 / L**2 * math.sqrt(v.carbody_bending_stiffness * L / v.carbody_mass)
+    f = 1 / (1 + mu)
+    g2 = np.roots([1.0, -2 * (1 + (1 + mu) * f**2) / (2 + mu), 2 * f**2 / (2 + mu)]).real
+    height = math.sqrt(1 + 2 / mu)
+
+    def centre_response(case, w):
+        """|x(L/2) / x_st| of the package's free body under a force at L/2; x_st = Y^2 / k_1, k_1 =
+        m_1 w_1^2 the bare mode's stiffness, m_1 = m_c / 2 its modal mass in the half system."""
+        M, C, K, names = build_vehicle(case.vehicles[0]).free_body(rigid_modes=False)
+        assert names == ("carbody bending 1", "equipment 1") and M[0, 0] == 0.5 * v.carbody_mass
+        X = np.linalg.solve(K - w**2 * M + 1j * w * C, np.array([y, 0.0]))
+        return abs(y * X[0]) / (y**2 / (M[0, 0] * w1**2))
+
+    tuned_case = sc.with_key(F_KEY, f * w1 / (2 * math.pi))
+    for zeta in (0.05, math.sqrt(3 * mu / (8 * (1 + mu) ** 3)), 0.5):
+        case = tuned_case.with_key(Z_KEY, zeta)
+        for g in np.sqrt(g2):
+            # the package's model is this two-DOF system exactly (one mode, no rigid modes): the
+            # only error is round-off in mu, f_1 and the mode's quadrature normalisation
+            assert centre_response(case, g * w1) == pytest.approx(height, rel=1e-6)
+    # the fixed points' height is the optimum's: a mistuned mount peaks above it
+    scan = np.linspace(0.7, 1.3, 3001) * w1
+    detuned = tuned_case.with_key(F_KEY, 0.9 * f * w1 / (2 * math.pi)).with_key(Z_KEY, 0.1944)
+    assert max(centre_response(detuned, w) for w in scan) > 1.1 * height
+
+
 @pytest.mark.parametrize("ratio,zeta", [(0.6, 0.1), ("dva", "dva"), (1.3, 0.1)])
-def test_rms_and_wz_equal_the_frequency_domain(base, ratio, zeta):
+def test_rms_and_wz_consistent_with_the_tuning_module(base, ratio, zeta):
+    """Consistency check: against ``railvti.tuning.rigid_track_mean_square``, which shares
+    ``build_vehicle`` with the run (the independent oracle is the hand-built vehicle above)."""
     dva = dva_tuning(base.vehicles[0])
     if ratio == "dva":
         ratio, zeta = dva.frequency_ratio, dva.damping_ratio
@@ -118,8 +262,8 @@ def test_rms_and_wz_equal_the_frequency_domain(base, ratio, zeta):
     assert comfort_indices(a, sc.run.time_step)["sperling_wz"] == pytest.approx(wz, rel=1e-4)
 
 
-def test_optimum_over_frequency_agrees_with_the_frequency_domain(base):
-    """At fixed zeta = 0.1: the time-domain grid optimum (parabola through the smallest r.m.s.
+def test_optimum_over_frequency_consistent_with_the_tuning_module(base):
+    """Consistency check (``rigid_track_mean_square`` shares ``build_vehicle``). At fixed zeta = 0.1: the time-domain grid optimum (parabola through the smallest r.m.s.
     and its neighbours) against the frequency domain on the same grid and a fine scan."""
     zeta = 0.1
     ratios = np.linspace(0.75, 1.15, 9)
