@@ -138,6 +138,78 @@ def joint_preset():
     return load_scenario(preset_path("dipped-joint"))
 
 
+def one_mass_receptance(Kt, Mt, Ct):
+    """Jenkins' track: one mass Mt on a spring Kt and damper Ct, 1 / (Kt + i w Ct - Mt w^2), m/N."""
+    return lambda f: 1.0 / (Kt + 2j * np.pi * np.asarray(f) * Ct - Mt * (2 * np.pi * np.asarray(f)) ** 2)
+
+
+def jenkins_p2_written_out(p0, two_alpha, v, Mu, Mt, Kt, Ct):
+    """Jenkins, Stephenson, Clayton, Morland, Lyon (1974), 'The effect of track and vehicle
+    parameters on wheel/rail vertical dynamic forces', Railway Engineering Journal 3(1) 2-16:
+    P2 = P0 + 2 alpha v sqrt(Mu / (Mu + Mt)) [1 - Ct pi / (4 sqrt(Kt (Mu + Mt)))] sqrt(Kt Mu)."""
+    return p0 + two_alpha * v * np.sqrt(Mu / (Mu + Mt)) * (1 - Ct * np.pi / (4 * np.sqrt(Kt * (Mu + Mt)))) * np.sqrt(Kt * Mu)
+
+
+def test_impact_force_and_jenkins_against_a_hand_built_one_mass_track(joint, joint_preset):
+    """Hand-built oracles of Jenkins' model, the preset's unsprung mass Mu on the equivalent track
+    (Kt, Mt, Ct of the example's ``equivalent_track``: the inputs, not the machinery under test).
+
+    (1) The 2-DOF system (Mu on the contact spring k_H on the track mass), integrated here by
+    scipy over the preset's V at 100 km/h, against ``impact_force`` of the same wheel, contact
+    and one-mass receptance.  (2) Jenkins' formula, written out from the paper, against the
+    closed-form motion of the same model with a rigid contact: after the kink the wheel and
+    track mass move together on Kt, Ct with the velocity 2 alpha v Mu / (Mu + Mt) (momentum),
+    u = u0 e^{-zeta w t} sin(w_d t) / w_d; P2 - P0 is the peak of the track spring's force Kt u,
+    Kt u0 / w exp(-zeta arccos(zeta) / sqrt(1 - zeta^2)), of which Jenkins' bracket 1 - zeta pi / 2
+    is the first-order expansion."""
+    from scipy.integrate import solve_ivp
+
+    x_j = joint_preset.irregularity[0].position
+    Mu = joint_preset.vehicles[0].wheelset_mass / 2
+    eq = joint.equivalent_track(joint_preset.track, x_j, Mu)
+    Kt, Mt, Ct = eq.K, eq.M, eq.C
+    p0 = float(static_wheel_loads(joint_preset.vehicles[0], joint_preset.run.gravity)[0])
+    k_h = float(linear_stiffness(p0, joint_preset.contact.constant))
+    two_alpha, legs = joint_preset.irregularity[0].angle, joint_preset.irregularity[0].length
+    v, dt, pad = 100 / 3.6, 1e-5, 0.4
+    t_leg = legs / v
+    t = (np.arange(int(round((2 * t_leg + 0.01 + pad) / dt))) - int(round((t_leg + 0.01) / dt))) * dt
+
+    def r(tt):  # the V, the joint at t = 0, positive down
+        return two_alpha / 2 * np.maximum(legs - np.abs(v * tt), 0.0)
+
+    def rhs(tt, y):  # y = wheel z, track mass u (down), their velocities
+        F = k_h * (y[0] - y[1] - r(tt))
+        return [y[2], y[3], -F / Mu, (F - Ct * y[3] - Kt * y[1]) / Mt]
+
+    y, Y = np.zeros(4), np.zeros((4, t.size))
+    for a, b in ((t[0], -t_leg), (-t_leg, 0.0), (0.0, t_leg), (t_leg, t[-1])):  # smooth between kinks
+        sol = solve_ivp(rhs, (a, b), y, method="DOP853", rtol=1e-10, atol=1e-13, dense_output=True)
+        sel = (t >= a) & (t <= b)
+        Y[:, sel], y = sol.sol(t[sel]), sol.y[:, -1]
+    F_ode = k_h * (Y[0] - Y[1] - r(t))
+    F_fd = impact_force(r(t), dt, wheel_receptance(Mu), one_mass_receptance(Kt, Mt, Ct), k_h)
+    # the DFT reads the sampled kinks band-limited, an error second order in dt (5.6e-4, 1.4e-4,
+    # 3.5e-5 of the peak at 40, 20, 10 us, with 0.4 s of ring-down in the periodic record): 1e-4
+    assert np.abs(F_fd - F_ode).max() < 1e-4 * np.abs(F_ode).max()
+
+    jen = jenkins_p2_written_out(p0, two_alpha, v, Mu, Mt, Kt, Ct)
+    assert eq.jenkins_p2(p0, two_alpha, v) == pytest.approx(jen, rel=1e-12)  # the script's transcription
+    m = Mu + Mt
+    w, zeta = np.sqrt(Kt / m), Ct / (2 * np.sqrt(Kt * m))
+    wd = w * np.sqrt(1 - zeta**2)
+    tt = np.linspace(0.0, 2 * np.pi / wd, 200_001)
+    u = two_alpha * v * Mu / m * np.exp(-zeta * w * tt) * np.sin(wd * tt) / wd
+    peak = Kt * u.max()
+    exact = Kt * two_alpha * v * Mu / m / w * np.exp(-zeta * np.arccos(zeta) / np.sqrt(1 - zeta**2))
+    assert peak == pytest.approx(exact, rel=1e-9)
+    # Jenkins' bracket drops the terms of second order in zeta = 0.088: zeta^2 (1 + pi^2 / 8) /
+    # (1 - zeta pi / 2) = 2.0 %; as a first-order expansion it is exact, to round-off
+    assert (jen - p0) == pytest.approx(peak, rel=0.025)
+    assert (jen - p0) / peak == pytest.approx((1 - zeta * np.pi / 2) / (exact / (Kt * two_alpha * v * Mu / m / w)),
+                                              rel=1e-9)
+
+
 def test_one_kink_gives_jenkins_p2_on_the_equivalent_track(joint, joint_preset):
     """Jenkins' P2 treats one kink of the rail under the unsprung mass on a one-mass track.
     The same mass on the continuous track in the frequency domain, over a V whose legs are so
