@@ -232,6 +232,11 @@ def test_one_kink_gives_jenkins_p2_on_the_equivalent_track(joint, joint_preset):
         s = sc.with_key("run.speed_kmh", v_kmh)
         inc[v_kmh] = joint.kink_p2(s, k_h) - p0
         jen = eq.jenkins_p2(p0, s.irregularity[0].angle, s.run.speed_ms) - p0
+        # found 1.075 at both speeds.  10 % is not derived: Jenkins' formula is the one-mass
+        # track's spring force Kt u (to 1.8 %, the hand-built test above), while that model's
+        # wheel-rail force, Mu/(Mu+Mt) (Kt u + Ct u'), peaks at 0.65 of it; the continuous
+        # track's contact force lands near Jenkins for reasons no closed form here bounds
+        # (reported, issue item 6)
         assert inc[v_kmh] == pytest.approx(jen, rel=0.10)
     assert inc[250.0] / inc[100.0] == pytest.approx(2.5, rel=0.005)
 
@@ -281,10 +286,18 @@ def test_dipped_joint_example_against_the_frequency_domain_and_jenkins(tmp_path,
         # under 1 %; the rest is the stationary receptance (4 %, the test above)
         assert r["P2_kN"] == pytest.approx(r["linear_fd_P2_kN"], rel=0.05)
         assert r["P1_kN"] > r["P2_kN"] > r["P0_kN"]
-        # against Jenkins: the one-mass track (one kink, 10 %, the test above) times the V's
-        # geometry, whose entry kink rings into P2 (the frequency domain over the V and over
-        # one kink differ by up to 15 % between 50 and 300 km/h): 25 % in all
-        assert r["P2_over_jenkins"] == pytest.approx(1.0, abs=0.25)
+        # against Jenkins, factor by factor.  (i) The Hertz run against the linear frequency
+        # domain over the same V: the P2 bound above (5 % of P2, Hertz's curvature and the
+        # stationary receptance) divided by Jenkins' increment, 0.18 at 50 km/h, 0.10 at 150,
+        # 0.08 at 300 (found 0.098, 0.015, 0.020) instead of one 0.25 for every speed
+        jen_increment = r["jenkins_P2_kN"] - r["P0_kN"]
+        assert r["P2_over_jenkins"] == pytest.approx(r["linear_fd_P2_over_jenkins"],
+                                                     abs=0.05 * r["linear_fd_P2_kN"] / jen_increment)
+        # (ii) the V's geometry: the frequency domain over the V against one kink (found 0.884,
+        # 1.083, 1.000).  0.15 is NOT derived: the entry kink's ringing (phase-dependent) and the
+        # primary suspension carrying part of the V's depth (k_p/2 x 3 mm = 3.1 kN, 13 % of the
+        # 50 km/h increment) are its causes, and no model here bounds them more tightly (a one-mass
+        # track's ringing would allow +-0.3); kept as it was, reported (issue item 6)
         assert r["linear_fd_P2_over_jenkins"] / r["kink_P2_over_jenkins"] == pytest.approx(1.0, abs=0.15)
     for a, b in zip(rows, rows[1:]):
         assert b["P2_kN"] > a["P2_kN"]  # P2 grows with speed (Jenkins: linearly)

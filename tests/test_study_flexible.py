@@ -79,6 +79,20 @@ def test_peak_acceleration_falls_with_bending_stiffness_towards_rigid(runs):
     assert peaks[2] < 1.01 * rigid and rigid < peaks[3] < 1.01 * rigid
 
 
+PAPER_RIGID_PEAK = 0.0613  # m/s^2, seed 001 s.4.2: "Assuming the car body as rigid, then this value is 0.0613 m/s2"
+
+
+@pytest.mark.xfail(strict=True, reason="the preset is not the paper's vehicle and irregularity (its table and "
+                   "profile are not in the extract, docs/studies.md): the rigid car body peaks at 0.1077 m/s^2, "
+                   "+76 % on the paper's 0.0613; reported, not widened (issue item 6)")
+def test_rigid_carbody_peak_against_the_paper(runs):
+    """Seed 001's one published number.  The tolerance is what would remain with the paper's
+    inputs: its printed precision (three digits, 0.1 %) and the choices it does not state
+    (rail elements per bay, how the peak is read from the record), for which 5 % is allowed;
+    the preset's different coach and irregularity realisation are not covered by it."""
+    assert _peak(runs["rigid"]) == pytest.approx(PAPER_RIGID_PEAK, rel=0.05)
+
+
 def test_sleeper_passing_resonance(preset):
     """On a smooth rail the only excitation is the sleeper passing at v/l_s (parametric, from the
     stiffness varying along each bay). The first bending mode's response peaks at the stiffness
