@@ -215,7 +215,12 @@ def test_banded_assembly_equals_dense_reference(epb):
     np.testing.assert_array_equal(system.rail_u, u)
     np.testing.assert_array_equal(system.sleeper_dof, w)
     np.testing.assert_array_equal(system.ballast_dof, b)
-    assert system.bandwidth == 2 * epb + 2 if epb > 1 else 5
+    # the documented rule (TrackSystem: 2 epb + 2, set by the ballast shear spring b_k - b_(k+1);
+    # 5 for epb = 1, set by the rail element u_i - theta_(i+1)), and the band the dense
+    # reference actually occupies
+    assert system.bandwidth == (2 * epb + 2 if epb > 1 else 5)
+    rows, cols = np.nonzero(np.abs(K) + np.abs(M) + np.abs(C))
+    assert system.bandwidth == (rows - cols).max()
     # the banded Cholesky solve equals a sparse LU solve of an effective matrix
     A = system.K + 4e5 * system.M + 1e3 * system.C
     F = np.random.default_rng(1).normal(size=system.n_dof)
