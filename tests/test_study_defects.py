@@ -79,6 +79,7 @@ def test_wheel_flat_example_runs_and_its_impacts_follow_the_frequency_domain(tmp
     by_speed = {int(r["speed_kmh"]): r for r in rows}
     assert sorted(by_speed) == sorted(flat.QUICK_SPEEDS)
     p0 = rows[0]["static_load_kN"]
+    pulled = []
     for v in sorted(set(flat.QUICK_SPEEDS) & set(flat.LINEAR_SPEEDS)):
         r = by_speed[v]
         # linearised contact against the same wheel on the same, stationary track: the time
@@ -86,14 +87,34 @@ def test_wheel_flat_example_runs_and_its_impacts_follow_the_frequency_domain(tmp
         # and the other wheels; 3 % of the peak covers both (measured 1 %)
         assert r["linear_peak_kN"] == pytest.approx(r["fd_peak_kN"], rel=0.03)
         assert r["linear_min_kN"] == pytest.approx(r["fd_min_kN"], rel=0.03)
-        if r["fd_min_kN"] > -0.8 * p0:  # the linear solution stays well in compression
-            assert r["steps_out_of_contact"] == 0 and r["min_force_kN"] > 0
         if r["fd_min_kN"] < -1.5 * p0:  # it would pull on the rail: a Hertz contact opens
             assert r["steps_out_of_contact"] > 0 and r["min_force_kN"] == 0.0
+            pulled.append(v)
+    # the linear minimum is -0.85 P0 at 20 km/h and -2.87 P0 at 60 km/h: 60 km/h pulls.  The
+    # case that stays well in compression is the next test's (15 km/h)
+    assert pulled, "no quick case where the linear solution would pull on the rail"
     # a wheel out of contact lands with a larger impact: peaks grow with speed up to the loss
     assert by_speed[20]["peak_force_kN"] < by_speed[60]["peak_force_kN"]
     for r in rows:
         assert r["peak_force_kN"] == pytest.approx(max(r[f"peak_impact_{j}_kN"] for j in range(1, 5)), rel=1e-12)
+
+
+def test_wheel_flat_contact_is_kept_where_the_linear_solution_stays_in_compression(flat, flat_preset):
+    """At 15 km/h the frequency-domain solution with the linearised contact dips to -0.64 P0
+    around the first impact (-0.85 P0 at 20 km/h, -0.42 P0 at 10 km/h): the linear contact
+    stays well in compression, and the Hertz run keeps contact through all four impacts
+    (its least force is 22 kN, 0.36 P0)."""
+    sc = flat.flat_case(flat_preset, 15)
+    p0 = float(static_wheel_loads(sc.vehicles[0], sc.run.gravity)[0])
+    x_j = flat.impact_positions(sc)
+    x = np.linspace(x_j[0] - 0.2, x_j[0] + 1.5, 2001)  # the example's window for the linear minimum
+    fd_min = flat.flat_force_fd(flat.flat_case(flat_preset, 15, "linear"), x).min()
+    assert fd_min > -0.8 * p0, "the case must be one where the linear solution stays well in compression"
+    assert fd_min < -0.5 * p0  # and one with a marked dip, not a quasi-static pass
+    ds = simulate(sc)
+    assert len(x_j) == 4 and ds.leading_wheelset_position.values[-1] > x_j[-1] + 0.5
+    assert int(ds.wheel_contact_loss_steps.sel(wheelset=1)) == 0
+    assert float(ds.contact_force.sel(wheelset=1).min()) > 0
 
 
 def test_wheel_flat_history_follows_the_frequency_domain(flat, flat_preset):
