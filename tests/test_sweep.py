@@ -290,13 +290,27 @@ def test_lost_dask_scheduler_stops_the_sweep_with_a_message(tmp_path, monkeypatc
 
     killer = threading.Thread(target=close_after_the_first_case)
     killer.start()
-    t0 = time.perf_counter()
+    result: dict = {}
+
+    def sweep():
+        try:
+            result["out"] = run_sweep(sw, tmp_path / "out", dask_client=client)
+        except BaseException as exc:  # noqa: BLE001 - raised again below, in the test's thread
+            result["error"] = exc
+
+    runner = threading.Thread(target=sweep, daemon=True)  # a hung sweep must not hold the test
+    runner.start()
     try:
-        out = run_sweep(sw, tmp_path / "out", dask_client=client)
+        killer.join()  # the scheduler is closed by now (at the latest 120 s in)
+        # a hang bound, not a speed target: the client notices within _DASK_POLL (2 s) and its
+        # own 3 s timeout; 60 s after the close is only there to fail instead of hanging
+        runner.join(timeout=60)
+        assert not runner.is_alive(), "run_sweep still running 60 s after the scheduler closed: a hang"
     finally:
-        killer.join()
         client.close()
-    assert time.perf_counter() - t0 < 60
+    if "error" in result:
+        raise result["error"]
+    out = result["out"]
     assert "dask scheduler" in out.problem and out.lost >= 1 and out.ran >= 1 and out.ran + out.lost == 12
     monkeypatch.setattr(railvti.results, "simulate", real)
     again = run_sweep(sw, tmp_path / "out", workers=1)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -293,14 +292,12 @@ def test_rigid_track():
         receptance(system, 10.0, [10.0])
 
 
-def test_build_speed():
-    t0 = time.perf_counter()
-    build_track(ZHAI)
-    t1 = time.perf_counter()
-    build_track(ZHAI.replace(length=2000.0))
-    t2 = time.perf_counter()
-    assert t1 - t0 < 0.1
-    assert t2 - t1 < 1.0
+def test_long_track_builds():
+    """A 2 km track builds whole (its build time is a benchmark: benchmarks/bench_track_build.py)."""
+    system = build_track(ZHAI.replace(length=2000.0))
+    assert system.x_nodes[-1] == pytest.approx(system.length) and system.length == pytest.approx(2000.0, abs=0.6)
+    assert system.n_dof == 2 * len(system.x_nodes) + 2 * len(system.sleeper_x)
+    assert system.bandwidth == 2 * ZHAI.elements_per_bay + 2
 
 
 # --------------------------------------------------------------------------- receptance
