@@ -135,17 +135,17 @@ def test_errors_name_key_and_problem(example_dict, key, value, path, words, tmp_
     assert f"case.toml: {path}:" in msg
     if words:
         assert words in msg
-    if isinstance(value, float) and value == value and key.endswith(("mass", "length", "stiffness")):
+    if isinstance(value, float) and not np.isnan(value) and key.endswith(("mass", "length", "stiffness")):
         assert repr(value) in msg or f"{value:g}" in msg
 
-    # the same through the CLI: exit code 2, the message, no traceback
-    if value is not float("nan") and not (isinstance(value, float) and value != value):
-        path_file = tmp_path / "case.toml"
-        path_file.write_text(tomli_w.dumps(data))
-        result = CliRunner().invoke(main, ["check", str(path_file)])
-        assert result.exit_code == 2
-        assert path in result.output and "Traceback" not in result.output
-        assert result.exception is None or isinstance(result.exception, SystemExit)
+    # the same through the CLI: exit code 2, the message, no traceback (a NaN too: TOML writes
+    # and reads it as nan)
+    path_file = tmp_path / "case.toml"
+    path_file.write_text(tomli_w.dumps(data))
+    result = CliRunner().invoke(main, ["check", str(path_file)])
+    assert result.exit_code == 2
+    assert path in result.output and "Traceback" not in result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
 
 
 def test_not_toml_and_missing_file(tmp_path):
