@@ -45,7 +45,12 @@ def test_shape_matches_textbook_form_and_table():
         np.testing.assert_allclose(Y[:, n], ref, atol=1e-8)
     np.testing.assert_allclose(Y[0], 2, atol=1e-12)
     np.testing.assert_allclose(Y[-1], [2, -2, 2, -2], atol=1e-9)
-    np.testing.assert_allclose(mode_shape(L / 2, L, 4), [-1.21564, 0, 1.42238, 0], atol=1e-5)
+    # at mid-span: Y_n(L/2) = cosh(bL/2) + cos(bL/2) - s_n (sinh(bL/2) + sin(bL/2)) with the
+    # tabulated bL and s_n for the symmetric modes (n = 1, 3); the antisymmetric ones vanish
+    half = np.array(TABLE[:4]) / 2
+    mid = np.cosh(half) + np.cos(half) - np.array(SIGMA) * (np.sinh(half) + np.sin(half))
+    np.testing.assert_allclose(mid[1::2], 0, atol=1e-7)  # the table's 8 decimals
+    np.testing.assert_allclose(mode_shape(L / 2, L, 4), [mid[0], 0, mid[2], 0], atol=1e-7)
 
 
 @pytest.mark.parametrize("n_modes", [10, 40])

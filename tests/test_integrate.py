@@ -256,7 +256,13 @@ def test_result_file_variables_units_and_attributes(example_dict, tmp_path):
     assert railvti.scenario_from_dict(__import__("tomllib").loads(back.attrs["scenario"])) == sc
     # summaries use every step, not only the kept ones
     assert back.attrs["max_contact_force"] >= float(back.contact_force.max())
-    np.testing.assert_allclose(back.attrs["carbody_frequencies"][:1], [7.3793], rtol=1e-4)
+    # the first free-free bending frequency of the bare body, f_1 = (b_1 L)^2 / (2 pi L^2)
+    # sqrt(EI / (m / L)), with b_1 L = 4.73004074, the first root of cos x cosh x = 1
+    # (Blevins, Formulas for Natural Frequency and Mode Shape, table 8-1): 7.379 Hz
+    veh = sc.vehicles[0]
+    L, m, EI = veh.carbody_length, veh.carbody_mass, veh.carbody_bending_stiffness
+    f1 = 4.73004074**2 / (2 * np.pi * L**2) * np.sqrt(EI / (m / L))
+    np.testing.assert_allclose(back.attrs["carbody_frequencies"][:1], [f1], rtol=1e-8)
 
 
 def test_runaway_stops_with_error_and_no_file(example_dict, tmp_path):

@@ -2,6 +2,7 @@
 a train of four over a 25.2 m deck, against the resonance of equally spaced loads."""
 
 import csv
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -28,9 +29,22 @@ def rows(tmp_path_factory):
 
 def test_the_preset_deck_is_the_documented_one():
     sc = load_scenario(preset_path("bridge-crossing"))
-    br = sc.track.bridges[0]
-    assert br.frequency_hz() == pytest.approx(4.49, abs=0.005)  # the preset's header
-    assert float(deck_frequencies(sc.track)[0][0]) == pytest.approx(4.26, abs=0.005)
+    tr, br = sc.track, sc.track.bridges[0]
+    # the bare deck: a pinned-pinned Euler-Bernoulli beam, f1 = (pi/L)^2 sqrt(EI/m) / (2 pi)
+    # (4.49 Hz for the preset's 25.2 m, 3.3e10 N m^2, 10 t/m)
+    bare = (math.pi / br.span) ** 2 * math.sqrt(br.bending_stiffness / br.mass_per_length) / (2 * math.pi)
+    assert br.frequency_hz() == pytest.approx(bare, rel=1e-12)
+    assert round(bare, 2) == 4.49  # the figure the preset's header and docs/studies.md quote
+    # with the track on it: the same beam with the rail's EI added and the track's mass per
+    # metre (rail, and a half-sleeper and its ballast every sleeper spacing) lumped on it, 4.25 Hz.
+    # The closed form leaves out the rail and ballast shear continuing over the supports into
+    # the approaches, which stiffen the mode a little, and the pads and ballast between deck
+    # and sleepers (a sleeper on its pad and ballast springs: above 80 Hz, far above): 0.2 % allowed
+    track_mass = tr.rail_mass + (tr.sleeper_mass + tr.ballast_mass) / tr.sleeper_spacing
+    loaded = (math.pi / br.span) ** 2 * math.sqrt((br.bending_stiffness + tr.rail_bending_stiffness)
+                                                  / (br.mass_per_length + track_mass)) / (2 * math.pi)
+    f1 = float(deck_frequencies(tr)[0][0])
+    assert f1 == pytest.approx(loaded, rel=2e-3)
 
 
 def test_four_coaches_build_up_the_resonance_one_coach_does_not(rows):
