@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -215,7 +214,12 @@ def test_banded_assembly_equals_dense_reference(epb):
     np.testing.assert_array_equal(system.rail_u, u)
     np.testing.assert_array_equal(system.sleeper_dof, w)
     np.testing.assert_array_equal(system.ballast_dof, b)
-    assert system.bandwidth == 2 * epb + 2 if epb > 1 else 5
+    # the documented rule (TrackSystem: 2 epb + 2, set by the ballast shear spring b_k - b_(k+1);
+    # 5 for epb = 1, set by the rail element u_i - theta_(i+1)), and the band the dense
+    # reference actually occupies
+    assert system.bandwidth == (2 * epb + 2 if epb > 1 else 5)
+    rows, cols = np.nonzero(np.abs(K) + np.abs(M) + np.abs(C))
+    assert system.bandwidth == (rows - cols).max()
     # the banded Cholesky solve equals a sparse LU solve of an effective matrix
     A = system.K + 4e5 * system.M + 1e3 * system.C
     F = np.random.default_rng(1).normal(size=system.n_dof)
@@ -288,14 +292,12 @@ def test_rigid_track():
         receptance(system, 10.0, [10.0])
 
 
-def test_build_speed():
-    t0 = time.perf_counter()
-    build_track(ZHAI)
-    t1 = time.perf_counter()
-    build_track(ZHAI.replace(length=2000.0))
-    t2 = time.perf_counter()
-    assert t1 - t0 < 0.1
-    assert t2 - t1 < 1.0
+def test_long_track_builds():
+    """A 2 km track builds whole (its build time is a benchmark: benchmarks/bench_track_build.py)."""
+    system = build_track(ZHAI.replace(length=2000.0))
+    assert system.x_nodes[-1] == pytest.approx(system.length) and system.length == pytest.approx(2000.0, abs=0.6)
+    assert system.n_dof == 2 * len(system.x_nodes) + 2 * len(system.sleeper_x)
+    assert system.bandwidth == 2 * ZHAI.elements_per_bay + 2
 
 
 # --------------------------------------------------------------------------- receptance
