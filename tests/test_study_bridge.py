@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from railvti import load_scenario
@@ -61,3 +62,63 @@ def test_four_coaches_build_up_the_resonance_one_coach_does_not(rows):
         # far below the profile's (German low) at these wavelengths
         assert r["carbody_awb_on_deck_m_s2"] == pytest.approx(r["carbody_awb_same_stretch_without_deck_m_s2"],
                                                               rel=0.15)
+
+
+def moving_force_peak(sc, x_point: float, modes=(1, 3, 5)) -> float:
+    """The largest deck acceleration at ``x_point`` (m) under the train of ``sc`` as moving
+    static wheel loads on the deck alone, by modal superposition written out here: a simply
+    supported beam of the deck's and the rail's EI and the deck's and the track's mass per
+    metre, q_n'' + 2 z_n w_n q_n' + w_n^2 q_n = 2 / (m L) sum_k P_k sin(n pi x_k / L), with
+    the deck's Rayleigh damping; integrated by scipy (Fryba 1999, ch. 1)."""
+    from scipy.integrate import solve_ivp
+
+    tr, br = sc.track, sc.track.bridges[0]
+    m = br.mass_per_length + tr.rail_mass + (tr.sleeper_mass + tr.ballast_mass) / tr.sleeper_spacing
+    EI, L = br.bending_stiffness + tr.rail_bending_stiffness, br.span
+    a0, a1 = br.rayleigh()
+    w = np.array([(n * math.pi / L) ** 2 * math.sqrt(EI / m) for n in modes])
+    z = a0 / (2 * w) + a1 * w / 2
+    lags = np.array(sc.wheelset_lags)
+    P = np.array([(v.carbody_mass + sum(e.mass for e in v.equipment) + 2 * v.bogie_mass + 4 * v.wheelset_mass)
+                  * sc.run.gravity / 8 for v in sc.vehicles for _ in range(4)])
+    speed = sc.run.speed_ms
+
+    def rhs(t, y):
+        q, qd = y[:w.size], y[w.size:]
+        x = br.start - 1.0 + speed * t - lags - br.start
+        on = (x >= 0) & (x <= L)
+        f = np.array([2 / (m * L) * np.sum(P[on] * np.sin(n * math.pi * x[on] / L)) for n in modes])
+        return np.r_[qd, f - 2 * z * w * qd - w ** 2 * q]
+
+    T = (L + lags.max() + 2.0) / speed + 0.5
+    t = np.arange(0.0, T, 2e-4)
+    sol = solve_ivp(rhs, (0.0, T), np.zeros(2 * w.size), max_step=2e-4, rtol=1e-8, atol=1e-12, dense_output=True)
+    Y = sol.sol(t)
+    shape = np.array([math.sin(n * math.pi * (x_point - br.start) / L) for n in modes])
+    return float(np.abs(np.array([rhs(ti, Y[:, i])[w.size:] for i, ti in enumerate(t)]) @ shape).max())
+
+
+@pytest.mark.parametrize("speed_kmh", [260.0, 400.0])
+def test_four_coaches_over_one_on_smooth_rail_against_moving_forces(speed_kmh):
+    """The build-up of the deck's resonance under four coaches against one, on smooth rail,
+    against the moving-force model built in the test: the ratio of the peaks within 5 %.
+    The absolute peaks differ by 3-9.5 % (12 % allowed: the rail and sleepers spread each axle load over
+    the deck, which moving forces leave out, and the wheelsets ride on the deck); the ratio
+    of four coaches to one cancels all but a part of it (found 2 % at 400 km/h, 1 % at 260)."""
+    import railvti
+
+    sys.path.insert(0, str(EXAMPLES))
+    from bridge_crossing import train
+
+    d = load_scenario(preset_path("bridge-crossing")).to_dict()
+    d["irregularity"] = []
+    d["output"].update(settle=0.0)
+    base = railvti.scenario_from_dict(d).with_key("run.speed_kmh", speed_kmh)
+    x = base.bridge_points[0]
+    got, oracle = {}, {}
+    for n in (1, 4):
+        sc = train(base, n)
+        got[n] = float(railvti.simulate(sc).max_abs_bridge_acceleration.sel(bridge_point=x))
+        oracle[n] = moving_force_peak(sc, x)
+        assert got[n] == pytest.approx(oracle[n], rel=0.12)  # the absolute peaks: found 3-9.5 % (see above)
+    assert got[4] / got[1] == pytest.approx(oracle[4] / oracle[1], rel=0.05)
