@@ -343,3 +343,23 @@ def test_an_ensemble_varies_the_fields_seed(tmp_path):
     assert np.unique(values).size == 3
     mean = summary.ensemble.table("mean")
     assert float(mean[0]["max_contact_force"]) == pytest.approx(values.mean(), rel=1e-12)
+
+
+def test_a_sweep_runs_a_case_again_when_its_supports_file_changes(tmp_path):
+    """The case key holds the supports file's content: an edited table is not a cached case."""
+    import tomli_w
+
+    from railvti.sweep import load_sweep, run_sweep
+
+    d = example()
+    d["run"].update(end=d["run"]["start"] + 5.0)
+    d["track"]["supports_file"] = "sleepers.csv"
+    (tmp_path / "sleepers.csv").write_text("x,ballast_stiffness\n30.0,1e8\n")
+    (tmp_path / "base.toml").write_text(tomli_w.dumps(d))
+    (tmp_path / "sweep.toml").write_text(tomli_w.dumps(
+        {"base": "base.toml", "vary": [{"key": "run.speed_kmh", "values": [100.0]}]}))
+    first = run_sweep(load_sweep(tmp_path / "sweep.toml"), tmp_path / "out", workers=1)
+    again = run_sweep(load_sweep(tmp_path / "sweep.toml"), tmp_path / "out", workers=1)
+    (tmp_path / "sleepers.csv").write_text("x,ballast_stiffness\n30.0,2e8\n")
+    edited = run_sweep(load_sweep(tmp_path / "sweep.toml"), tmp_path / "out", workers=1)
+    assert (first.ran, again.ran, edited.ran) == (1, 0, 1)

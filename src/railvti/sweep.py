@@ -131,10 +131,32 @@ def case_hash(scenario: Scenario) -> str:
 
     The JSON is :meth:`Scenario.to_dict` (defaults filled in) with sorted keys and compact
     separators; floats are written by ``repr``, so equal scenarios have equal hashes on
-    every machine.  The railvti version is not part of it.
+    every machine.  The railvti version is not part of it.  A scenario that reads files (a
+    measured profile, imported car body modes, a supports file) adds each file's SHA-256,
+    so that a case whose file changed runs again instead of being reused.
     """
-    text = json.dumps(scenario.to_dict(), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    data = scenario.to_dict()
+    files = _input_files(scenario)
+    if files:
+        data["input_file_sha256"] = {f: _file_digest(f) for f in files}
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def _input_files(scenario: Scenario) -> list[str]:
+    """The files a scenario reads: measured profiles, imported mode shapes, a supports file."""
+    files = [irr.file for irr in scenario.irregularity if getattr(irr, "kind", None) == "profile"]
+    files += [v.carbody_modes.file for v in scenario.vehicles if v.carbody_modes is not None]
+    if scenario.track.supports_file:
+        files.append(scenario.track.supports_file)
+    return sorted(set(files))
+
+
+def _file_digest(path: str) -> str:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:  # validation reports a missing file; the hash only needs to differ
+        return "unreadable"
 
 
 @dataclasses.dataclass(frozen=True)
