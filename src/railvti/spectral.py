@@ -352,9 +352,10 @@ def _check(scenario: Scenario, track_method: str = "moving") -> list[str]:
                                  "(the stationary response); set it to 0 or run in time")])
     notes = []
     t = scenario.track
-    if t.model == "dsm" and (t.sections or t.voids or t.bridges):
+    if t.model == "dsm" and _line_features(t):
         what = " and ".join(w for w, given in (("sections", t.sections), ("voided sleepers", t.voids),
-                                                ("bridges", t.bridges)) if given)
+                                                ("bridges", t.bridges), ("random fields", t.random),
+                                                ("supports file", t.supports_file)) if given)
         notes.append(f"the track's {what} are left out: the spectral result is that of the plain track (its own "
                      "values), the stationary response away from them")
     flats = sum(len(v.wheel_flats) for v in scenario.vehicles)
@@ -378,6 +379,11 @@ def _check(scenario: Scenario, track_method: str = "moving") -> list[str]:
 TRACK_METHODS = ("moving", "stationary")
 
 
+def _line_features(track) -> bool:
+    """Whether the track changes along the line (the spectral method takes the plain track)."""
+    return bool(track.sections or track.voids or track.bridges or track.random or track.supports_file)
+
+
 def _plain(data: dict) -> Scenario:
     """A scenario's dict without the line's features, validated again: the plain track."""
     from .scenario import scenario_from_dict
@@ -396,9 +402,9 @@ def spectral_response(scenario: Scenario, per_decade: int = PER_DECADE, track_pe
     if track_method not in TRACK_METHODS:
         raise ValueError(f"track_method must be one of {TRACK_METHODS}, got {track_method!r}")
     notes = _check(scenario, track_method)
-    if scenario.track.model == "dsm" and (scenario.track.sections or scenario.track.voids or scenario.track.bridges):
+    if scenario.track.model == "dsm" and _line_features(scenario.track):
         d = scenario.to_dict()
-        for key in ("sections", "voids", "bridges"):
+        for key in ("sections", "voids", "bridges", "random", "supports_file"):
             d["track"].pop(key, None)
         d["output"].pop("bridge_points", None)
         scenario = _plain(d)
