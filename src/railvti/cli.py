@@ -224,6 +224,22 @@ def modes(file: str | None, preset: str | None, as_json: bool, max_frequency: fl
                        + (f"  ({'' if pair else 'with '}{others})" if others else ""))
 
 
+def _result(path: str, need: tuple[str, ...] = ()):
+    """The result file ``path`` (railvti.results.open_result), or exit 2 with one line naming it."""
+    from .results import ResultFileError, open_result
+
+    try:
+        return open_result(path, need)
+    except ResultFileError as exc:
+        _bad_result(exc)
+
+
+def _bad_result(exc) -> None:
+    """Exit 2 with the one line of a railvti.results.ResultFileError (it names the file)."""
+    click.echo(f"error: {exc}", err=True)
+    sys.exit(EXIT_INVALID)
+
+
 @main.command()
 @click.argument("result", type=click.Path(exists=True, dir_okay=False))
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON list of objects.")
@@ -233,12 +249,12 @@ def comfort(result: str, as_json: bool) -> None:
     The indices the run computed over every step after settle; for a file without them,
     computed from its kept steps."""
     from .comfort import iso2631_reaction, nmv_grade, sperling_grade
-    from .results import comfort_table, read_result, stored_comfort
+    from .results import COMFORT_KEYS, comfort_table, stored_comfort
 
-    try:
-        ds = read_result(result)
-    except (OSError, ValueError) as exc:
-        click.echo(f"error: {result}: not a railvti result file ({exc})", err=True)
+    ds = _result(result)
+    if any(key not in ds for key in COMFORT_KEYS) and "carbody_acceleration" not in ds:
+        click.echo(f"error: {result}: holds neither the comfort indices ({', '.join(COMFORT_KEYS)}) nor the "
+                   "carbody_acceleration variable to compute them from", err=True)
         sys.exit(EXIT_INVALID)
     rows = stored_comfort(ds) or comfort_table(ds)
     if not rows:
@@ -375,13 +391,14 @@ def report(result: str, out: str | None) -> None:
     from .report import write_report
 
     path = Path(out) if out else Path(result).with_suffix(".html")
+    from .results import ResultFileError
+
     try:
         write_report(result, path)
+    except ResultFileError as exc:  # the input, checked before anything is written
+        _bad_result(exc)
     except OSError as exc:
         click.echo(f"error: cannot write the report {path} (--output): {exc.strerror or exc}", err=True)
-        sys.exit(EXIT_INVALID)
-    except (ValueError, KeyError) as exc:
-        click.echo(f"error: {result} is not a railvti result file: {exc}", err=True)
         sys.exit(EXIT_INVALID)
     click.echo(f"wrote {path} (open it in a browser)")
 
@@ -393,13 +410,8 @@ def report(result: str, out: str | None) -> None:
 def plot(result: str, out_dir: str | None) -> None:
     """Write the first figures an engineer looks at, from a RESULT file."""
     from .plot import plot_result
-    from .results import read_result
 
-    try:
-        ds = read_result(result)
-    except (OSError, ValueError) as exc:
-        click.echo(f"error: {result}: not a railvti result file ({exc})", err=True)
-        sys.exit(EXIT_INVALID)
+    ds = _result(result)  # before the output folder is made
     out_dir = out_dir or str(Path(result).with_suffix(""))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UserWarning)

@@ -96,14 +96,20 @@ figure {{ margin: 1.5em 0; }} img {{ max-width: 100%; }}
 
 def write_report(result: str | Path, out: str | Path) -> Path:
     """Write the HTML report of the result file ``result`` to ``out`` (atomically, with the
-    mode the umask gives).  Returns ``out``."""
+    mode the umask gives).  Returns ``out``.
+
+    Raises
+    ------
+    railvti.results.ResultFileError
+        If ``result`` is not a railvti result file (checked before anything is written).
+    """
     from .plot import plot_result
     from .recorder import write_text_atomic
-    from .results import read_result
+    from .results import open_result
 
     result, out = Path(result), Path(out)
-    with read_result(result) as ds, tempfile.TemporaryDirectory() as tmp:
-        ds = ds.load()
+    ds = open_result(result)
+    with tempfile.TemporaryDirectory() as tmp:
         import warnings
 
         with warnings.catch_warnings():

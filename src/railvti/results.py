@@ -19,7 +19,7 @@ from .scenario import Scenario
 from .supports import varying_keys
 from .track import supports_at
 
-__all__ = ["simulate", "layout", "write_result", "read_result", "after_settle", "rms_after_settle",
+__all__ = ["simulate", "layout", "write_result", "read_result", "open_result", "ResultFileError", "after_settle", "rms_after_settle",
            "comfort_table", "stored_comfort", "SUMMARY_KEYS", "COMFORT_KEYS"]
 
 SUMMARY_KEYS = (
@@ -428,7 +428,74 @@ def write_result(ds: xr.Dataset, path: str | Path) -> Path:
     return path
 
 
+class ResultFileError(ValueError):
+    """A file that cannot be read as a result; the message names the file and what is wrong."""
+
+    def __init__(self, path, what: str):
+        super().__init__(f"{path}: {what}")
+        self.path, self.what = Path(path), what
+
+
+_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
+#: What every result of :func:`simulate` holds, and :func:`open_result` checks for.
+RESULT_ATTRS = ("railvti_version", "scenario", "settle", "steps", *SUMMARY_KEYS)
+RESULT_VARIABLES = ("leading_wheelset_position", "vehicle", "carbody_point", "wheelset", "rail_point")
+
+
 def read_result(path: str | Path) -> xr.Dataset:
-    """Open a result file written by :func:`write_result` (loaded into memory)."""
-    with xr.open_dataset(path, engine="h5netcdf") as ds:
-        return ds.load()
+    """Open a NetCDF-4 file written by railvti (a result, a spectral result, a sweep's
+    summary), loaded into memory.
+
+    Raises
+    ------
+    ResultFileError
+        If the file is missing, empty, or not a whole NetCDF-4 (HDF5) file.
+    """
+    path = Path(path)
+    try:
+        with path.open("rb") as f:
+            head = f.read(8)
+    except FileNotFoundError:
+        raise ResultFileError(path, "no such file") from None
+    except IsADirectoryError:
+        raise ResultFileError(path, "is a folder, not a result file") from None
+    except OSError as exc:
+        raise ResultFileError(path, f"cannot be read ({exc.strerror or exc})") from None
+    if not head:
+        raise ResultFileError(path, "is empty (0 bytes), not a result file")
+    if head.startswith(b"CDF"):
+        raise ResultFileError(path, "is a NetCDF-3 (classic) file; railvti results are NetCDF-4 files")
+    if head != _HDF5_SIGNATURE:
+        raise ResultFileError(path, "is not a NetCDF-4/HDF5 file (a text or other file?)")
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            return ds.load()
+    except Exception as exc:  # h5py and xarray raise OSError, ValueError, KeyError... on a damaged file
+        raise ResultFileError(path, f"is a damaged or truncated NetCDF-4/HDF5 file "
+                                    f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})") from None
+
+
+def open_result(path: str | Path, need: tuple[str, ...] = ()) -> xr.Dataset:
+    """Open a result file of :func:`simulate` / :func:`write_result` (loaded into memory),
+    checked: a NetCDF-4 file holding railvti's ``time`` dimension, variables and attributes
+    (``railvti_version``, the summaries), and the variables ``need`` names.
+
+    Raises
+    ------
+    ResultFileError
+        With a message naming the file and what is wrong (missing, empty, not NetCDF-4,
+        truncated, not a railvti result, a needed variable missing).
+    """
+    ds = read_result(path)
+    if "time" not in ds.dims or "railvti_version" not in ds.attrs:
+        what = " and ".join(w for w, bad in (("no time dimension", "time" not in ds.dims),
+                                              ("no railvti_version attribute", "railvti_version" not in ds.attrs)) if bad)
+        raise ResultFileError(path, f"is a NetCDF file but not a railvti result ({what})")
+    attrs = [a for a in RESULT_ATTRS if a not in ds.attrs]
+    names = [n for n in (*RESULT_VARIABLES, *need) if n not in ds.variables]
+    if attrs or names:
+        raise ResultFileError(path, "is not a whole railvti result: it lacks " + "; ".join(
+            part for part in (f"the variables {', '.join(names)}" if names else "",
+                              f"the attributes {', '.join(attrs)}" if attrs else "") if part))
+    return ds
