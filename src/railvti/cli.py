@@ -299,6 +299,18 @@ def _writable(out: str) -> str | None:
     return None
 
 
+def _clear_parts(out: str) -> None:
+    """Remove the temporary files a killed run left beside ``out`` and say so; mention a
+    live run writing ``out`` too (railvti.recorder.clear_stale_parts)."""
+    from .recorder import clear_stale_parts
+
+    parts = clear_stale_parts(Path(out))
+    for tmp, pid in parts.removed:
+        click.echo(f"note: removed {tmp}, left by a run that was killed (process {pid})", err=True)
+    for tmp, pid in parts.live:
+        click.echo(f"warning: process {pid} is writing {out} too ({tmp}); the run that ends last wins", err=True)
+
+
 def _compile_notice() -> None:
     click.echo("compiling the stepping kernel for this kind of run (once on this machine: later runs load it "
                "from numba's cache)", err=True)
@@ -328,6 +340,7 @@ def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) 
     if problem:
         click.echo(f"error: cannot write the result file {out} (--output): {problem}", err=True)
         sys.exit(EXIT_INVALID)
+    _clear_parts(out)
     est = estimate(scenario, in_memory=False)
     for line in _time_step_origin(path) + _estimate_lines(est):
         click.echo(line)

@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Layout", "ComfortRecord", "MemoryRecorder", "NetCDFRecorder", "TIME_CHUNK"]
+__all__ = ["Layout", "ComfortRecord", "MemoryRecorder", "NetCDFRecorder", "TIME_CHUNK", "part_file",
+           "clear_stale_parts", "PartFiles"]
 
 #: Steps per HDF5 chunk along ``time`` in a streamed file.
 TIME_CHUNK = 4096
@@ -163,11 +164,81 @@ def _umask() -> int:
     return mask
 
 
+def _host() -> str:
+    """This machine's name as a temporary file's name holds it (no dots, no separators)."""
+    import re
+    import socket
+
+    return re.sub(r"[^A-Za-z0-9-]", "-", socket.gethostname().split(".")[0]) or "host"
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` exists on this machine."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    except (OverflowError, ValueError):
+        return False
+    return True
+
+
+@dataclass(frozen=True)
+class PartFiles:
+    """The temporary files of other writers beside a target (:func:`clear_stale_parts`).
+
+    Attributes
+    ----------
+    removed : list of (Path, int)
+        Files of processes of this machine that no longer exist (killed), removed, with their PID.
+    live : list of (Path, int)
+        Files of live processes of this machine (another run writing the same target), kept.
+    """
+
+    removed: list = field(default_factory=list)
+    live: list = field(default_factory=list)
+
+
+def clear_stale_parts(path: Path) -> PartFiles:
+    """Remove the temporary files beside ``path`` left by dead processes of this machine.
+
+    A :func:`part_file` is named ``.NAME.<host>.<pid>.<random>.part``: a file whose process
+    (``pid`` on this ``host``) no longer exists was left by a killed run (SIGKILL, a crash, a
+    power cut) and is removed; files of live processes, of other machines, and names of
+    another form are left alone."""
+    import glob
+
+    path = Path(path)
+    prefix, host, out = f".{path.name}.", _host(), PartFiles()
+    try:
+        candidates = sorted(path.parent.glob(f".{glob.escape(path.name)}.*.part"))
+    except OSError:
+        return out
+    for tmp in candidates:
+        fields = tmp.name[len(prefix):].split(".")
+        if len(fields) != 4 or fields[0] != host or not fields[1].isdigit():
+            continue
+        pid = int(fields[1])
+        if pid != os.getpid() and not _alive(pid):
+            try:
+                tmp.unlink()
+            except OSError:  # removed by another run first, or not ours to remove
+                continue
+            out.removed.append((tmp, pid))
+        else:
+            out.live.append((tmp, pid))
+    return out
+
+
 def part_file(path: Path) -> Path:
-    """A new, empty temporary file beside ``path`` (``.NAME.*.part``), with the mode the
-    umask gives a new file: write it, then ``os.replace`` it onto ``path``."""
+    """A new, empty temporary file beside ``path``, ``.NAME.<host>.<pid>.<random>.part``,
+    with the mode the umask gives a new file: write it, then ``os.replace`` it onto ``path``.
+    The stale ones of dead processes beside ``path`` go first (:func:`clear_stale_parts`)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    clear_stale_parts(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{_host()}.{os.getpid()}.", suffix=".part", dir=path.parent)
     os.close(fd)
     os.chmod(tmp, 0o666 & ~_umask())
     return Path(tmp)
@@ -188,7 +259,7 @@ def write_text_atomic(path: Path, text: str) -> None:
 class NetCDFRecorder:
     """Streams the kept steps into a NetCDF-4 file (h5netcdf), ``time`` unlimited.
 
-    The file is written as ``.<name>.<random>.part`` beside ``path`` and renamed to
+    The file is written as ``.<name>.<host>.<pid>.<random>.part`` beside ``path`` and renamed to
     ``path`` by :meth:`finish`; :meth:`abort` removes it.  Its permissions follow the
     umask, as any file the user writes.
 
