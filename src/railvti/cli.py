@@ -776,9 +776,9 @@ EXIT_INTERRUPTED = 130
 @main.command()
 @click.argument("file", required=False, type=click.Path(dir_okay=False))
 @click.option("--preset", default=None, metavar="NAME", help="Run a built-in sweep (see `railvti presets`).")
-@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
+@click.option("-o", "--output", "out_dir", default=None, type=click.Path(file_okay=False),
               help="Output folder: cases/<hash>.nc and .json, summary.csv, summary.nc (an [ensemble]: also "
-                   "summary_ensemble.csv and .nc).")
+                   "summary_ensemble.csv and .nc).  Required unless --dry-run.")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Processes of the local pool (default: all cores).")
 @click.option("--scheduler", default=None, metavar="ADDRESS",
@@ -791,8 +791,13 @@ EXIT_INTERRUPTED = 130
               help="An [ensemble] sweep: also draw DIR/ensemble_running_mean.png (--spectral: "
                    "ensemble_running_mean_spectral.png), the running mean of the main quantities with its 95 % band "
                    "against the number of members.")
-def sweep(file: str | None, preset: str | None, out_dir: str, workers: int | None, scheduler: str | None,
-          retry_failed: bool, spectral: bool, plot: bool) -> None:
+@click.option("--allow-large", is_flag=True,
+              help="Accept a sweep of more cases than the limit (railvti.sweep.MAX_CASES, 100,000); its cases are "
+                   "then built one at a time as they run.")
+@click.option("--dry-run", is_flag=True,
+              help="Validate the sweep and print its number of cases and varied keys; run nothing.")
+def sweep(file: str | None, preset: str | None, out_dir: str | None, workers: int | None, scheduler: str | None,
+          retry_failed: bool, spectral: bool, plot: bool, allow_large: bool, dry_run: bool) -> None:
     """Run every case of sweep FILE (or --preset NAME) into DIR (resumable: finished cases are kept)."""
     import time
 
@@ -804,11 +809,16 @@ def sweep(file: str | None, preset: str | None, out_dir: str, workers: int | Non
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ScenarioWarning)
-            sw = load_sweep(_scenario_path(file, preset, sweep=True))
+            sw = load_sweep(_scenario_path(file, preset, sweep=True), allow_large=allow_large or dry_run)
     except ScenarioError as exc:  # a SweepError is one
         _track_fail(str(exc).replace("\n", "\nerror: "))
     for message in sw.warnings:
         click.echo(f"warning: {message}", err=True)
+    if dry_run:
+        _sweep_dry_run(sw, allow_large)
+        return
+    if out_dir is None:
+        _track_fail("missing option -o / --output: the sweep's output folder (or --dry-run to only count the cases)")
     if plot and sw.ensemble is None:
         _track_fail(f"{sw.source}: --plot draws an ensemble's running means: the sweep has no [ensemble]")
 
@@ -871,6 +881,19 @@ def sweep(file: str | None, preset: str | None, out_dir: str, workers: int | Non
                    f"railvti sweep {again} -o {out_dir}", err=True)
     if result.lost:
         sys.exit(1)
+
+
+def _sweep_dry_run(sw, allow_large: bool) -> None:
+    """Print a sweep's number of cases and its varied keys (``railvti sweep --dry-run``)."""
+    from .sweep import MAX_CASES
+
+    click.echo(f"{sw.source}: {len(sw):,} cases ({sw.combine}"
+               + (f", {sw.ensemble.count} members of {sw.ensemble.key} per combination)" if sw.ensemble else ")"))
+    for key in sw.combination_keys:
+        click.echo(f"  varies {key}")
+    if len(sw) > MAX_CASES:
+        click.echo(f"  more than the limit of {MAX_CASES:,} cases: "
+                   + ("accepted with --allow-large" if allow_large else "running it needs --allow-large"))
 
 
 def _sweep_plot(sw, result, out_dir: str, spectral: bool) -> None:

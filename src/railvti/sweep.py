@@ -34,6 +34,7 @@ without a record (and, with ``retry_failed``, those whose record says "failed").
 from __future__ import annotations
 
 import concurrent.futures as cf
+import copy
 import dataclasses
 import csv
 import difflib
@@ -49,6 +50,7 @@ import time
 import traceback
 import warnings
 from pathlib import Path
+from collections.abc import Sequence
 from typing import Any, Callable, Iterable
 
 import numpy as np
@@ -68,12 +70,14 @@ from .scenario import (
 __all__ = [
     "SweepError",
     "SweepInterrupted",
+    "MAX_CASES",
     "Case",
     "Sweep",
     "SweepSummary",
     "load_sweep",
     "sweep_from_dict",
     "case_hash",
+    "case_count",
     "run_case",
     "spectral_figures",
     "SPECTRAL_KEYS",
@@ -95,6 +99,11 @@ _VARY_KEYS = ("key", "factors", "values", "range")
 _RANGE_KEYS = ("start", "stop", "num", "scale")
 _ENSEMBLE_KEYS = ("key", "count", "first")
 _MAX_CASE_ERRORS = 5
+
+#: The most cases a sweep may have without ``allow_large=True`` (``railvti sweep
+#: --allow-large``).  Up to it every case is built and validated when the sweep is loaded
+#: (``Sweep.cases`` is a tuple); beyond it cases are built one at a time when used.
+MAX_CASES = 100_000
 
 
 class SweepError(ScenarioError):
@@ -229,10 +238,13 @@ class Sweep:
     keys : tuple of str
         The varied key paths, in file order, then the ensemble key if any (the first
         columns of the summary).
-    cases : tuple of Case
+    cases : tuple of Case, or a lazy sequence of Case
         Grid: every combination, the last key varying fastest; zip: element by element.
         With an ensemble, each combination's ``ensemble.count`` members follow one another
-        (the member varying fastest).
+        (the member varying fastest).  Up to :data:`MAX_CASES` cases a tuple of cases built
+        and validated at load; a larger sweep (``allow_large=True``) holds only the lists of
+        values and builds (and validates) a case each time it is iterated or indexed: an
+        invalid case then raises :class:`SweepError` when it is reached.
     warnings : tuple of str
         Distinct scenario warnings of the base and the cases (also issued once each, as
         :class:`~railvti.scenario.ScenarioWarning`, by :func:`load_sweep`).
@@ -428,7 +440,8 @@ def _read_ensemble(spec: Any, base_data: dict, vary: list, fail: Callable[[str, 
     return Ensemble(key, count, first) if ok else None
 
 
-def sweep_from_dict(data: dict, source: str = "<dict>", base_dir: str | Path | None = None) -> Sweep:
+def sweep_from_dict(data: dict, source: str = "<dict>", base_dir: str | Path | None = None,
+                    allow_large: bool = False) -> Sweep:
     """Validate sweep data (as read from TOML) and build every case.
 
     Parameters
@@ -444,16 +457,22 @@ def sweep_from_dict(data: dict, source: str = "<dict>", base_dir: str | Path | N
     base_dir : path, optional
         Folder that a relative ``base`` path and an inline base's profile files are
         resolved against (default: the current folder).
+    allow_large : bool
+        Accept a sweep of more than :data:`MAX_CASES` cases (its cases are then built
+        lazily, see :attr:`Sweep.cases`).  The count is found from the ``[[vary]]`` and
+        ``[ensemble]`` tables before any case is built.
 
     Raises
     ------
     SweepError
         Naming the sweep file and the key; invalid case scenarios are reported with the case
-        number, its varied values and the scenario's own message (the first few cases).
+        number, its varied values and the scenario's own message (the first few cases); a
+        sweep of more than :data:`MAX_CASES` cases without ``allow_large``, naming each
+        ``vary[i]`` table's number of values and the count.
     """
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ScenarioWarning)
-        sweep = _build_sweep(data, source, base_dir)
+        sweep = _build_sweep(data, source, base_dir, allow_large)
     seen: list[str] = []
     for w in caught:
         if not issubclass(w.category, ScenarioWarning):
@@ -465,7 +484,7 @@ def sweep_from_dict(data: dict, source: str = "<dict>", base_dir: str | Path | N
     return dataclasses.replace(sweep, warnings=tuple(seen))
 
 
-def _build_sweep(data: dict, source: str, base_dir: str | Path | None) -> Sweep:
+def _build_sweep(data: dict, source: str, base_dir: str | Path | None, allow_large: bool = False) -> Sweep:
     base_dir = Path(base_dir) if base_dir is not None else Path.cwd()
     problems: list[tuple[str, str]] = []
     fail = lambda key, msg: problems.append((key, msg))  # noqa: E731
@@ -511,14 +530,100 @@ def _build_sweep(data: dict, source: str, base_dir: str | Path | None) -> Sweep:
     if problems:
         raise SweepError(source, problems)
 
-    keys = tuple(k for k, _ in axes)
-    lists = [v for _, v in axes]
-    combos: Iterable[tuple] = [()] if not axes else zip(*lists) if combine == "zip" else itertools.product(*lists)
-    if ensemble is not None:  # every combination's members, one after another
-        keys += (ensemble.key,)
-        combos = (combo + (m,) for combo in combos for m in ensemble.values)
-    cases = _build_cases(base, base_dir, source, keys, combos)
-    return Sweep(source, base, combine, keys, tuple(cases), name=name, ensemble=ensemble)
+    count = case_count(combine, [len(v) for _, v in axes], ensemble.count if ensemble else 1)
+    if count > MAX_CASES and not allow_large:
+        raise SweepError(source, [("vary" if axes else "ensemble.count", _too_large(combine, axes, ensemble, count))])
+    keys = tuple(k for k, _ in axes) + ((ensemble.key,) if ensemble is not None else ())
+    lists = [v for _, v in axes] + ([ensemble.values] if ensemble is not None else [])
+    cases = _LazyCases(base, base_dir, source, keys, lists, combine, count, ensemble is not None)
+    if count <= MAX_CASES:
+        cases = tuple(_build_cases(base, base_dir, source, keys, cases.combos()))
+    return Sweep(source, base, combine, keys, cases, name=name, ensemble=ensemble)
+
+
+def case_count(combine: str, lengths: list[int], members: int = 1) -> int:
+    """The number of cases of a sweep: the product of the ``[[vary]]`` lists' lengths
+    (grid) or their common length (zip; 1 without one), times the ensemble's members."""
+    if not lengths:
+        return members
+    return (math.prod(lengths) if combine == "grid" else lengths[0]) * members
+
+
+def _too_large(combine: str, axes: list[tuple[str, list]], ensemble: Ensemble | None, count: int) -> str:
+    """The message refusing a sweep of ``count`` > :data:`MAX_CASES` cases."""
+    parts = [f"vary[{i}] ({k}) has {len(v)} values" for i, (k, v) in enumerate(axes)]
+    if ensemble is not None:
+        parts.append(f"ensemble ({ensemble.key}) has {ensemble.count:,} members")
+    how = {"grid": "all combinations", "zip": "element by element"}[combine]
+    return (f"{'; '.join(parts)}: {count:,} cases ({combine}: {how}), more than the limit of {MAX_CASES:,}; "
+            "run it with railvti sweep --allow-large (Python: load_sweep(..., allow_large=True)) "
+            "or vary fewer values")
+
+
+class _LazyCases(Sequence):
+    """The cases of a sweep, built (and validated) one at a time when indexed or iterated:
+    only the lists of values are held, not the scenarios.  ``lists``: the values of each
+    varied key, then (with an ensemble) the members' values of the ensemble key."""
+
+    def __init__(self, base: Scenario, base_dir: Path, source: str, keys: tuple[str, ...], lists: list[list],
+                 combine: str, count: int, ensemble: bool = False):
+        self.base_dir, self.source, self.keys, self.combine, self.count = base_dir, source, keys, combine, count
+        self.vary = lists[:-1] if ensemble else lists
+        self.members = lists[-1] if ensemble else None
+        self._base_data = base.to_dict()
+
+    def __len__(self) -> int:
+        return self.count
+
+    def combos(self) -> Iterable[tuple]:
+        """The values of ``keys`` of each case, in case order (the ensemble member last)."""
+        extra = [self.members] if self.members is not None else []
+        if self.combine == "grid":
+            return itertools.product(*self.vary, *extra)
+        combos: Iterable[tuple] = zip(*self.vary) if self.vary else [()]
+        return (c + (m,) for c in combos for m in self.members) if extra else combos
+
+    def _combo(self, index: int) -> tuple:
+        """The values of case ``index`` (0 <= index < count), without the cases before it."""
+        if self.combine == "grid":
+            out = []
+            for values in reversed([*self.vary, *([self.members] if self.members is not None else [])]):
+                index, j = divmod(index, len(values))
+                out.append(values[j])
+            return tuple(reversed(out))
+        n_members = len(self.members) if self.members is not None else 1
+        combo, member = divmod(index, n_members)
+        return tuple(v[combo] for v in self.vary) + ((self.members[member],) if self.members is not None else ())
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(self.count))]
+        if index < 0:
+            index += self.count
+        if not 0 <= index < self.count:
+            raise IndexError("case index out of range")
+        return self._case(index, self._combo(index))
+
+    def __iter__(self):
+        for index, combo in enumerate(self.combos()):
+            yield self._case(index, combo)
+
+    def _case(self, index: int, combo: tuple) -> Case:
+        try:
+            return _make_case(self._base_data, self.base_dir, self.keys, index, combo)
+        except ScenarioError as exc:
+            label = _label(index, dict(zip(self.keys, combo)))
+            raise SweepError(self.source, [(label, f"{k}: {m}" if k else m) for k, m in exc.problems]) from None
+
+
+def _make_case(base_data: dict, base_dir: Path, keys: tuple[str, ...], index: int, combo: tuple) -> Case:
+    """The validated case ``index`` whose keys take the values ``combo`` (ScenarioError if invalid)."""
+    case_data = copy.deepcopy(base_data)
+    for k, v in zip(keys, combo):
+        set_key(case_data, k, v)
+    scenario = scenario_from_dict(case_data, source=_label(index, dict(zip(keys, combo))), base_dir=base_dir)
+    canon = scenario.to_dict()
+    return Case(index, {k: get_key(canon, k) for k in keys}, scenario, case_hash(scenario))
 
 
 def _read_base(base_spec: Any, source: str, base_dir: Path, fail: Callable[[str, str], None]) -> Scenario | None:
@@ -547,21 +652,15 @@ def _build_cases(base: Scenario, base_dir: Path, source: str, keys: tuple[str, .
     cases: list[Case] = []
     bad_cases: list[tuple[str, str]] = []
     n_bad = 0
+    base_data = base.to_dict()
     for index, combo in enumerate(combos):
-        label = _label(index, dict(zip(keys, combo)))
-        case_data = base.to_dict()
-        for k, v in zip(keys, combo):
-            set_key(case_data, k, v)
         try:
-            scenario = scenario_from_dict(case_data, source=label, base_dir=base_dir)
+            cases.append(_make_case(base_data, base_dir, keys, index, combo))
         except ScenarioError as exc:
             n_bad += 1
             if n_bad <= _MAX_CASE_ERRORS:
+                label = _label(index, dict(zip(keys, combo)))
                 bad_cases += [(label, f"{k}: {m}" if k else m) for k, m in exc.problems]
-            continue
-        canon = scenario.to_dict()
-        values = {k: get_key(canon, k) for k in keys}
-        cases.append(Case(index, values, scenario, case_hash(scenario)))
     if bad_cases:
         if n_bad > _MAX_CASE_ERRORS:
             bad_cases.append(("", f"... {n_bad} invalid cases in all (the first {_MAX_CASE_ERRORS} shown)"))
@@ -569,8 +668,11 @@ def _build_cases(base: Scenario, base_dir: Path, source: str, keys: tuple[str, .
     return cases
 
 
-def load_sweep(path: str | Path) -> Sweep:
+def load_sweep(path: str | Path, allow_large: bool = False) -> Sweep:
     """Read and validate a sweep TOML file (``docs/sweeps.md``) and build its cases.
+
+    ``allow_large``: accept more than :data:`MAX_CASES` cases (built lazily, see
+    :attr:`Sweep.cases`); without it such a sweep is refused before any case is built.
 
     Raises
     ------
@@ -579,7 +681,8 @@ def load_sweep(path: str | Path) -> Sweep:
         names the file and the key).
     """
     path = Path(path)
-    return sweep_from_dict(read_toml(path, SweepError), source=str(path), base_dir=path.parent)
+    return sweep_from_dict(read_toml(path, SweepError), source=str(path), base_dir=path.parent,
+                           allow_large=allow_large)
 
 
 # --------------------------------------------------------------------------- one case
@@ -1074,18 +1177,21 @@ class _Plan:
         The output folder (``cases/<hash>.*`` and the summary files).
     mode : {"time", "spectral"}
         How the cases run (which records and files are theirs).
-    distinct : dict of str to Case
-        The sweep's distinct cases by hash, in case order.
-    todo : list of Case
-        Those to run: without a record (retrying: or with a failed one).
+    cases : sequence of Case
+        The sweep's cases (:attr:`Sweep.cases`).
+    distinct : dict of str to int
+        The sweep's distinct cases: hash -> index of its first case, in case order.
+    todo : list of int
+        Indices of those to run: without a record (retrying: or with a failed one).
     failed : int
         Those not run again whose record says "failed".
     """
 
     out_dir: Path
     mode: str
-    distinct: dict[str, Case]
-    todo: list[Case]
+    cases: Sequence
+    distinct: dict[str, int]
+    todo: list[int]
     failed: int
 
     @property
@@ -1109,18 +1215,18 @@ def _plan(sweep: Sweep, out_dir: Path, mode: str, retry_failed: bool) -> _Plan:
     (out_dir / "cases").mkdir(parents=True, exist_ok=True)
     for stale in (out_dir / "cases").glob(".*.part"):  # left by a killed run
         stale.unlink(missing_ok=True)
-    distinct: dict[str, Case] = {}
+    distinct: dict[str, int] = {}  # hashes, not cases: a lazy sweep's scenarios are not held
     for case in sweep.cases:
-        distinct.setdefault(case.hash, case)
-    todo: list[Case] = []
+        distinct.setdefault(case.hash, case.index)
+    todo: list[int] = []
     failed = 0
-    for h, case in distinct.items():
+    for h, index in distinct.items():
         rec = _read_record(out_dir, h, mode)
         if rec is None or (retry_failed and rec["status"] == "failed"):
-            todo.append(case)
+            todo.append(index)
         elif rec["status"] == "failed":
             failed += 1
-    return _Plan(out_dir, mode, distinct, todo, failed)
+    return _Plan(out_dir, mode, sweep.cases, distinct, todo, failed)
 
 
 def _prepare_kernel(scenario: Scenario) -> None:
@@ -1173,7 +1279,7 @@ class _Execution:
         self.problem = ""
         self.window = 2 * _executor_width(executor, dask_client) + 1 if plan.todo else 0
         self.pending: dict[cf.Future, Case] = {}
-        self.queue = iter(plan.todo)
+        self.queue = (plan.cases[i] for i in plan.todo)  # each case built when submitted
 
     def run(self) -> None:
         """Submit and collect until every case has finished or is lost."""
@@ -1320,7 +1426,7 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = 
     if progress:
         progress(plan.reused, plan.total, plan.failed)
     if mode == "time" and plan.todo and dask_client is None:
-        _prepare_kernel(plan.todo[0].scenario)
+        _prepare_kernel(plan.cases[plan.todo[0]].scenario)
     executor, own_pool = _open_executor(plan, executor, workers, dask_client)
     execution = _Execution(plan, executor, dask_client, progress)
     try:
