@@ -280,7 +280,9 @@ def test_rigid_equipment_body_on_two_mounts_bounce_and_pitch():
                            carbody_bending_stiffness=2e9), "carbody_bending_stiffness", "must be absent"),
     (lambda v, L: v["equipment"][0].update(mounts=[10.0, 14.0]), "equipment[0].pitch_inertia", "go together"),
     (lambda v, L: v["equipment"][0].update(mounts=[12.0], pitch_inertia=100.0), "equipment[0].mounts",
-     "two or more"),
+     "needs at least two mounts"),
+    (lambda v, L: (v["equipment"][0].update(mounts=[], pitch_inertia=100.0), v["equipment"][0].pop("position")),
+     "equipment[0].mounts", "needs at least two mounts (got 0)"),
     (lambda v, L: v["equipment"][0].update(mounts=[12.0, 30.0], pitch_inertia=100.0), "equipment[0].mounts[1]",
      "outside the car body"),
 ])

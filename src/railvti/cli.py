@@ -40,6 +40,22 @@ def scenario_argument(func):
     return click.argument("file", required=False, type=click.Path(dir_okay=False))(func)
 
 
+def _output_path(ctx: click.Context, param: click.Parameter, value: str | None) -> str | None:
+    """An output path option's value; exit 2 naming the option if a folder on its way is a file
+    (``-o existing.txt/out.nc``: the file or folder could never be made)."""
+    if value is None:
+        return value
+    for parent in Path(value).parents:
+        if parent.exists() or parent.is_symlink():
+            if not parent.is_dir():
+                option = " / ".join(param.opts)
+                click.echo(f"error: {option} {value}: {parent} is a file, not a folder: "
+                           "the output cannot be written under it", err=True)
+                sys.exit(EXIT_INVALID)
+            break
+    return value
+
+
 def _raw(path: str) -> dict:
     """The scenario file's data as read (empty if it cannot be read)."""
     import tomllib
@@ -182,7 +198,7 @@ def _modes_report(scenario: Scenario) -> dict:
 @scenario_argument
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 @click.option("--max-frequency", type=float, default=None, help="Only list modes up to this frequency (Hz).")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), callback=_output_path, default=None,
               help="Draw the car body's free-free bending mode shapes (PNG).")
 def modes(file: str | None, preset: str | None, as_json: bool, max_frequency: float | None,
           plot_path: str | None) -> None:
@@ -290,7 +306,7 @@ def _compile_notice() -> None:
 
 @main.command("run")
 @scenario_argument
-@click.option("-o", "--output", "out", type=click.Path(dir_okay=False), default=None,
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False), callback=_output_path, default=None,
               help="Result file (NetCDF); default: the scenario's name with .nc, in the current folder.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) -> None:
@@ -367,7 +383,7 @@ def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) 
 
 @main.command()
 @click.argument("result", type=click.Path(exists=True, dir_okay=False))
-@click.option("-o", "--output", "out", type=click.Path(dir_okay=False), default=None,
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False), callback=_output_path, default=None,
               help="The HTML file (default: RESULT's name with .html).")
 def report(result: str, out: str | None) -> None:
     """Write one self-contained HTML report of a RESULT file: summary, peaks and comfort,
@@ -388,7 +404,7 @@ def report(result: str, out: str | None) -> None:
 
 @main.command()
 @click.argument("result", type=click.Path(exists=True, dir_okay=False))
-@click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False), default=None,
+@click.option("-o", "--output", "out_dir", type=click.Path(file_okay=False), callback=_output_path, default=None,
               help="Folder for the figures (default: RESULT's name without .nc).")
 def plot(result: str, out_dir: str | None) -> None:
     """Write the first figures an engineer looks at, from a RESULT file."""
@@ -416,9 +432,9 @@ def plot(result: str, out_dir: str | None) -> None:
 @main.command("spectral")
 @scenario_argument
 @click.option("--json", "as_json", is_flag=True, help="Print the expected values as JSON.")
-@click.option("-o", "--output", "out", type=click.Path(dir_okay=False), default=None,
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False), callback=_output_path, default=None,
               help="Write the spectral result (PSDs, FRFs, expected values) as NetCDF.")
-@click.option("--plot", "plot_dir", type=click.Path(file_okay=False), default=None,
+@click.option("--plot", "plot_dir", type=click.Path(file_okay=False), callback=_output_path, default=None,
               help="Folder for the figures: acceleration PSDs with the weightings, FRF magnitudes.")
 @click.option("--sleeper-passing", is_flag=True,
               help="Add the periodic response to the sleepers passing (DSM; a short time run on a smooth track).")
@@ -431,8 +447,8 @@ def spectral_cmd(file: str | None, preset: str | None, as_json: bool, out: str |
     scenario = _load(path)
     try:
         ds = spectral(scenario, with_sleeper_passing=sleeper_passing)
-    except ScenarioError as exc:
-        for line in str(exc).splitlines():
+    except ScenarioError as exc:  # a SpectralError names the scenario: name its file
+        for line in str(type(exc)(path, exc.problems) if exc.source != path else exc).splitlines():
             click.echo(f"error: {line}", err=True)
         sys.exit(EXIT_INVALID)
     rows = []
@@ -532,7 +548,8 @@ def _write_csv(path: str, header: list[str], columns: list) -> None:
 @click.option("--at", "at", type=float, default=None, metavar="X",
               help="Put the default 70 kN wheel above the sleeper nearest x = X m (inside or outside a section).")
 @click.option("--self-weight", is_flag=True, help="Add the track's own weight (run.gravity).")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write the rail deflection line (x, u) as CSV.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), callback=_output_path,
+              help="Write the rail deflection line (x, u) as CSV.")
 def static(file: str, loads: tuple[str, ...], at: float | None, self_weight: bool, output: str | None) -> None:
     """Static rail deflection of the scenario's track under wheel loads (with its sections and voids)."""
     import numpy as np
@@ -588,8 +605,10 @@ def static(file: str, loads: tuple[str, ...], at: float | None, self_weight: boo
 @click.option("--fmax", type=click.FloatRange(min=0, min_open=True), default=3000.0, show_default=True, help="Hz")
 @click.option("--n", "n", type=click.IntRange(min=3), default=400, show_default=True,
               help="Number of log-spaced frequencies.")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write the receptances as CSV.")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="Write a magnitude/phase figure (PNG).")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), callback=_output_path,
+              help="Write the receptances as CSV.")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), callback=_output_path,
+              help="Write a magnitude/phase figure (PNG).")
 def receptance(file: str, at: str, fmin: float, fmax: float, n: int, output: str | None,
                plot_path: str | None) -> None:
     """Track receptance u/F of the rail, sleeper and ballast (per rail)."""
@@ -656,9 +675,9 @@ def receptance(file: str, at: str, fmin: float, fmax: float, n: int, output: str
 
 @main.command()
 @scenario_argument
-@click.option("-o", "--output", "csv_path", type=click.Path(dir_okay=False), default=None,
+@click.option("-o", "--output", "csv_path", type=click.Path(dir_okay=False), callback=_output_path, default=None,
               help="Write the per-sleeper table (x and the ten support keys) as CSV.")
-@click.option("--plot", "png_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--plot", "png_path", type=click.Path(dir_okay=False), callback=_output_path, default=None,
               help="Draw the keys that vary along the line (PNG).")
 def supports(file: str | None, preset: str | None, csv_path: str | None, png_path: str | None) -> None:
     """The support values at every sleeper of the line (sections, supports file, random
@@ -713,9 +732,9 @@ _PROFILE_SAMPLES = 20_000_000
 
 @main.command()
 @click.argument("file", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", "csv_path", type=click.Path(dir_okay=False), default=None,
+@click.option("-o", "--output", "csv_path", type=click.Path(dir_okay=False), callback=_output_path, default=None,
               help="CSV file for x_m, r_m (default: standard output).")
-@click.option("--plot", "png_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--plot", "png_path", type=click.Path(dir_okay=False), callback=_output_path, default=None,
               help="PNG figure: r(x) and its PSD against each psd item's target spectrum.")
 @click.option("--dx", type=float, default=0.05, show_default=True, help="Sample spacing in m.")
 def profile(file: str, csv_path: str | None, png_path: str | None, dx: float) -> None:
@@ -776,7 +795,7 @@ EXIT_INTERRUPTED = 130
 @main.command()
 @click.argument("file", required=False, type=click.Path(dir_okay=False))
 @click.option("--preset", default=None, metavar="NAME", help="Run a built-in sweep (see `railvti presets`).")
-@click.option("-o", "--output", "out_dir", default=None, type=click.Path(file_okay=False),
+@click.option("-o", "--output", "out_dir", default=None, type=click.Path(file_okay=False), callback=_output_path,
               help="Output folder: cases/<hash>.nc and .json, summary.csv, summary.nc (an [ensemble]: also "
                    "summary_ensemble.csv and .nc).  Required unless --dry-run.")
 @click.option("--workers", type=click.IntRange(min=1), default=None,

@@ -176,9 +176,12 @@ class Equipment(_Params):
     @model_validator(mode="before")
     @classmethod
     def _centre_of_the_mounts(cls, data: Any) -> Any:
-        if isinstance(data, dict) and "position" not in data and isinstance(data.get("mounts"), (list, tuple)) \
-                and data["mounts"] and all(isinstance(x, (int, float)) for x in data["mounts"]):
-            data = {**data, "position": float(sum(data["mounts"]) / len(data["mounts"]))}
+        if isinstance(data, dict) and "position" not in data and isinstance(data.get("mounts"), (list, tuple)):
+            mounts = data["mounts"]
+            if mounts and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in mounts):
+                data = {**data, "position": float(sum(mounts) / len(mounts))}
+            else:  # no centre to take: the mounts' own problem is reported (too few, not numbers), not position
+                data = {**data, "position": 0.0}
         return data
 
     @property
@@ -904,11 +907,29 @@ def _known_keys(loc: tuple, data: Any) -> list[str]:
     return list(model.model_fields) if model else []
 
 
+#: Labels that pydantic puts into an error's location for the branches of a union, the
+#: steps of a validator chain and constrained types: ``constrained-float``,
+#: ``function-after[...]``, ``literal['auto','none']``, ``tagged-union[...]``,
+#: ``tuple[float, ...]``, ``float``, ``bool``, ... (a scenario key is a snake_case name).
+_TYPE_LABELS = frozenset({"float", "int", "str", "bool", "bytes", "none", "list", "tuple", "dict", "set",
+                          "frozenset", "union", "nullable", "any", "decimal", "date", "datetime", "callable"})
+_LABEL_CHARS = re.compile(r"[\[\](){}',\-\s]")
+
+
+def _pydantic_label(part: Any) -> bool:
+    """Whether a location part is pydantic's label (not a key of the user's data)."""
+    if not isinstance(part, str):
+        return False
+    return (part in _TYPE_LABELS or part in _IRREGULARITY_MODELS or bool(_LABEL_CHARS.search(part))
+            or isinstance(globals().get(part), type) and issubclass(globals()[part], BaseModel))
+
+
 def _describe(err: dict, data: Any) -> tuple[str, str]:
     loc = tuple(err["loc"])
     # pydantic puts union branches and tagged-union kinds into the location; drop them
-    loc = tuple(p for p in loc if not (isinstance(p, str) and (p in _IRREGULARITY_MODELS or "[" in p
-                                                                    or p in {"float", "function-before"})))
+    # (a misspelt key, the last part of an extra_forbidden location, is the user's own)
+    keep = len(loc) - 1 if err["type"] == "extra_forbidden" else len(loc)
+    loc = tuple(p for i, p in enumerate(loc) if i == keep or not _pydantic_label(p))
     typ = err["type"]
     ctx = err.get("ctx") or {}
     value = err.get("input")
@@ -1028,7 +1049,7 @@ def _equipment_problems(e: Equipment, q: str, L: float) -> list[tuple[str, str]]
             "mounts and pitch_inertia go together: a rigid body on its mounts needs both")
     if e.mounts is not None:
         if len(e.mounts) < 2:
-            add(f"{q}.mounts", f"a rigid body needs two or more mounts (got {len(e.mounts)})")
+            add(f"{q}.mounts", f"a rigid body on mounts needs at least two mounts (got {len(e.mounts)})")
         for j, xm in enumerate(e.mounts):
             if xm > L:
                 add(f"{q}.mounts[{j}]", f"{xm:g} m lies outside the car body (0 .. {L:g} m)")
@@ -1489,12 +1510,29 @@ def _validated(data: dict, source: str) -> Scenario:
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
-        problems = []
+        problems: list[tuple[str, str]] = []
         for err in exc.errors():
             p = _describe(err, data)
             if p not in problems:
                 problems.append(p)
-        raise ScenarioError(source, problems) from None
+        raise ScenarioError(source, _merge_branches(problems)) from None
+
+
+def _merge_branches(problems: list[tuple[str, str]]) -> list[tuple[str, str]]:
+    """One problem per key for a union's branches: ``must be one of 'auto' or 'none' (got
+    [1])`` and ``must be a number (got list [1])`` at one key become ``must be one of 'auto'
+    or 'none', or a number (got list [1])``."""
+    out: list[tuple[str, str]] = []
+    for key, msg in problems:
+        prev = next((i for i, (k, _) in enumerate(out) if k == key), None)
+        m_prev = None if prev is None else re.fullmatch(r"must be (.*) \(got (.*)\)", out[prev][1])
+        m_new = re.fullmatch(r"must be (.*) \(got (.*)\)", msg)
+        if m_prev and m_new:
+            got = max(m_prev.group(2), m_new.group(2), key=len)  # "list [1]" rather than "[1]"
+            out[prev] = (key, f"must be {m_prev.group(1)}, or {m_new.group(1)} (got {got})")
+        else:
+            out.append((key, msg))
+    return out
 
 
 #: The named time steps ``run.time_step`` may give instead of a number (s).
