@@ -375,14 +375,14 @@ def test_interrupted_sweep_resumes_to_the_same_table(tmp_path, sig, uninterrupte
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
     done = len(list((out / "cases").glob("*.json")))
-    assert 1 <= done < 6 and not (out / "summary.csv").exists()
+    assert 1 <= done < 6 and not (out / "summary.csv").exists(), (done, proc.returncode, err)
     if sig == signal.SIGINT:
-        assert proc.returncode == 130
-        assert f"resume with: railvti sweep {path} -o {out}" in err and f"{done} of 6 cases finished" in err
+        assert proc.returncode == 130, (proc.returncode, err)
+        assert f"resume with: railvti sweep {path} -o {out}" in err and f"{done} of 6 cases finished" in err, err
 
     res = subprocess.run(_sweep_cmd(path, out), capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
-    assert f"{6 - done} run, {done} reused, 0 failed" in res.stdout
+    assert f"{6 - done} run, {done} reused, 0 failed" in res.stdout, (done, res.stdout, res.stderr)
     rows = read_csv(out / "summary.csv")
     assert len(rows) == 6 and len({r["case"] for r in rows}) == 6 and all(r["status"] == "ok" for r in rows)
     assert len(list((out / "cases").glob("*.json"))) == 6 and len(list((out / "cases").glob("*.nc"))) == 6
