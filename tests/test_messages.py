@@ -120,3 +120,20 @@ def test_output_under_an_existing_file_names_the_option(args, option, a_file, tm
     assert "Traceback" not in res.output and "File exists" not in res.output
     assert f"error: {option} {a_file}/" in res.output
     assert f"{a_file} is a file, not a folder" in res.output
+
+
+@pytest.mark.parametrize("table, key, typo, meant", [
+    ("bridges", "span", "spann", "span"),
+    ("random", "cov", "covv", "cov"),
+])
+def test_a_typo_in_a_track_list_table_gets_a_did_you_mean(table, key, typo, meant):
+    """``[[track.bridges]]`` and ``[[track.random]]`` items suggest the key meant, as sections do."""
+    import railvti
+    from railvti.presets import preset_path
+
+    d = railvti.load_scenario(preset_path("bridge-crossing" if table == "bridges" else "support-variability")).to_dict()
+    item = d["track"][table][0]
+    item[typo] = item.pop(key)
+    with pytest.raises(railvti.ScenarioError) as e:
+        railvti.scenario_from_dict(d)
+    assert f"track.{table}[0].{typo}: unknown key; did you mean '{meant}'?" in str(e.value)
