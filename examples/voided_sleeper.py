@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import time
+import warnings
 from pathlib import Path
 
 import matplotlib
@@ -52,7 +53,9 @@ VOID_X = 75.0
 def _scenario(base, voids):
     d = base.to_dict()
     d["track"]["voids"] = voids
-    return railvti.scenario_from_dict(d)
+    with warnings.catch_warnings():  # the no-ballast-spring limit (OPEN_GAP) is meant: not a slip
+        warnings.filterwarnings("ignore", r".*track\.voids\[\d+\]\.gap: ", railvti.ScenarioWarning)
+        return railvti.scenario_from_dict(d)
 
 
 def _run(label: str, count: int, gap, scenario) -> tuple[dict, tuple]:

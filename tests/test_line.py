@@ -185,7 +185,9 @@ def test_a_void_whose_gap_never_closes_is_a_sleeper_without_ballast_spring(tmp_p
            - static_deflection(t.base, [], self_weight=True).rail_at(x))
     np.savetxt(tmp_path / "sag.csv", np.column_stack([x, sag]), delimiter=",", header="x,r", comments="")
     bare["irregularity"].append(dict(kind="profile", file=str(tmp_path / "sag.csv")))
-    a, b = run(scenario(void)), run(scenario(bare))
+    with pytest.warns(railvti.ScenarioWarning, match=r"track\.voids\[0\]\.gap: 1 m is more than any deflection"):
+        void_sc = scenario(void)  # the no-ballast-spring limit, meant: the warning says so
+    a, b = run(void_sc), run(scenario(bare))
     assert sag.max() > 1e-6  # m: the sag the wheels meet
     assert a.void_closed_steps.tolist() == [0]
     for name in ("contact_force", "rail_displacement", "carbody_acceleration", "pad_force", "subgrade_force"):
@@ -199,7 +201,9 @@ def test_a_void_far_from_the_wheels_changes_nothing():
     d["irregularity"] = [dict(kind="cosine_dip", depth=1e-3, position=70.0, length=1.0)]
     plain = run(scenario(d))
     d["track"]["voids"] = [dict(position=270.0, gap=0.5e-3, count=2)]
-    got = run(scenario(d))
+    with pytest.warns(railvti.ScenarioWarning, match=r"track\.voids\[0\]\.position: no wheel comes within"):
+        sc = scenario(d)  # the warning says what the run shows: the void is pointless here
+    got = run(sc)
     for name in ("contact_force", "rail_displacement", "carbody_acceleration"):
         assert rel_diff(getattr(got, name), getattr(plain, name)) < 1e-10, name
 
@@ -224,7 +228,8 @@ def test_the_static_start_with_voids_is_in_equilibrium():
     d["output"]["rail_points"] = [24.3]
     # one void under the leading wheelset (closes under it), one hanging beside the train
     d["track"]["voids"] = [dict(position=29.4, gap=0.3e-3), dict(position=33.0, gap=0.4e-3, count=2)]
-    sc = scenario(d)
+    with pytest.warns(railvti.ScenarioWarning, match=r"track\.voids\[1\]\.position: no wheel comes within"):
+        sc = scenario(d)  # the second void is meant to hang beside the train
     model = assemble(sc)
     system = model.track
     g = sc.run.gravity

@@ -74,7 +74,13 @@ def run(base):
         if count == 0:
             return railvti.simulate(_with_voids(base, []))
         position, n = VOIDS[count]
-        ds = railvti.simulate(_with_voids(base, [{"position": position, "count": n, "gap": gap}]))
+        voids = [{"position": position, "count": n, "gap": gap}]
+        if gap > railvti.scenario.MAX_VOID_GAP:  # the no-ballast-spring limit, meant: the warning says so
+            with pytest.warns(railvti.ScenarioWarning, match=r"track\.voids\[0\]\.gap"):
+                sc = _with_voids(base, voids)
+        else:
+            sc = _with_voids(base, voids)
+        ds = railvti.simulate(sc)
         assert ds.attrs["contact_unconverged_steps"] == 0
         return ds
 

@@ -258,8 +258,8 @@ def read_modes_csv(path, n_modes: int, length: float) -> tuple[np.ndarray, np.nd
     ------
     CarbodyModesError
         The file cannot be read, a line is not numeric or has another number of columns
-        than ``1 + n_modes``, an xi repeats, or the rows do not cover ``[0, length]``; the
-        message names the file and the line.
+        than ``1 + n_modes``, an xi repeats, the rows do not cover ``[0, length]``, or a
+        shape is zero at every xi; the message names the file and the line or column.
     """
     from pathlib import Path
 
@@ -284,6 +284,12 @@ def read_modes_csv(path, n_modes: int, length: float) -> tuple[np.ndarray, np.nd
     if data[0, 0] > tol or data[-1, 0] < length - tol:
         raise CarbodyModesError(f"{path}: the shapes cover xi = {data[0, 0]:g} .. {data[-1, 0]:g} m, but the car body "
                                 f"is 0 .. {length:g} m")
+    zero = [j for j in range(n_modes) if not np.any(data[:, 1 + j])]
+    if zero:
+        names = ", ".join(f"Y_{j + 1} (column {j + 2})" for j in zero)
+        raise CarbodyModesError(f"{path}: the shape {names} is zero everywhere: a mode shape moves the car body"
+                                if len(zero) == 1 else
+                                f"{path}: the shapes {names} are zero everywhere: a mode shape moves the car body")
     return data[:, 0], data[:, 1:]
 
 

@@ -89,6 +89,12 @@ RESULT_VARIABLES = (
 SLEEPER_VARIABLES = ("pad_force", "ballast_force", "subgrade_force")
 #: The variables at the bridge points (kept only on a track with bridges).
 BRIDGE_VARIABLES = ("bridge_displacement", "bridge_acceleration")
+#: km/h: the top speed a run may reach by ``run.acceleration`` (the record on rails is 574.8 km/h).
+MAX_SPEED_KMH = 600.0
+#: rad: the largest total angle of a dipped joint's V (real joints: tens of mrad at most).
+MAX_JOINT_ANGLE = 0.1
+#: m: a void gap above this (and above the long-void bound, scenario.md) no deflection closes.
+MAX_VOID_GAP = 0.05
 
 
 
@@ -1010,9 +1016,20 @@ def _vehicle_problems(v: Vehicle, p: str) -> list[tuple[str, str]]:
     for k, e in enumerate(v.equipment):
         out += _equipment_problems(e, f"{p}.equipment[{k}]", L)
     for k, fl in enumerate(v.wheel_flats):
-        if fl.length >= fl.circumference:
-            add(f"{p}.wheel_flats[{k}].length", f"{fl.length:g} m is not shorter than the wheel's circumference "
-                f"({fl.circumference:.4g} m for wheel_radius {fl.wheel_radius:g} m)")
+        out += _flat_problems(fl, f"{p}.wheel_flats[{k}]")
+    return out
+
+
+def _flat_problems(fl: WheelFlat, q: str) -> list[tuple[str, str]]:
+    """One wheel flat (``q`` its key path): shorter than the circumference, not as deep as
+    the wheel's radius."""
+    out: list[tuple[str, str]] = []
+    if fl.length >= fl.circumference:
+        out.append((f"{q}.length", f"{fl.length:g} m is not shorter than the wheel's circumference "
+                    f"({fl.circumference:.4g} m for wheel_radius {fl.wheel_radius:g} m)"))
+    if fl.depth >= fl.wheel_radius:
+        out.append((f"{q}.depth", f"{fl.depth:g} m is not less than the wheel_radius ({fl.wheel_radius:g} m): "
+                    "no flat is as deep as the wheel"))
     return out
 
 
@@ -1109,6 +1126,12 @@ def _run_problems(r: Run) -> list[tuple[str, str]]:
         add("run.end", f"the train stops before it: from {r.speed_ms * 3.6:g} km/h at run.acceleration = "
             f"{r.acceleration:g} m/s^2 it stops after {r.stopping_distance:.6g} m, at x = "
             f"{r.start + r.stopping_distance:.6g} m, short of run.end = {r.end:g} m")
+    if r.acceleration > 0 and r.end > r.start and (r.speed is None) != (r.speed_kmh is None):
+        top = math.sqrt(r.speed_ms**2 + 2.0 * r.acceleration * (r.end - r.start))
+        if top > MAX_SPEED_KMH / 3.6:
+            add("run.acceleration", f"{r.acceleration:g} m/s^2 takes the train from {r.speed_ms * 3.6:g} km/h to "
+                f"{top * 3.6:.4g} km/h at run.end = {r.end:g} m: beyond {MAX_SPEED_KMH:g} km/h, faster than any "
+                "train on rails has run")
     if r.newmark_beta <= 0:
         add("run.newmark_beta", f"must be > 0: the scheme is implicit (got {r.newmark_beta:g})")
     if r.newmark_gamma <= 0:
@@ -1157,6 +1180,10 @@ def _irregularity_problems(irregularity: tuple) -> list[tuple[str, str]]:
                 if abs(halves - round(halves)) > 1e-6 * max(1.0, halves):
                     add(f"{p}.end", f"end - start = {irr.end - irr.start:g} m is not a whole number of half "
                         f"wavelengths ({irr.wavelength / 2:g} m): the profile would step at the end")
+        elif isinstance(irr, DippedJoint):
+            if irr.angle > MAX_JOINT_ANGLE:
+                add(f"{p}.angle", f"{irr.angle:g} rad is beyond any rail joint (at most {MAX_JOINT_ANGLE:g} rad: "
+                    f"this one dips {irr.angle / 2 * irr.length * 1e3:.3g} mm over its {irr.length:g} m legs)")
         elif isinstance(irr, PsdIrregularity):
             if irr.wavelength_max <= irr.wavelength_min:
                 add(f"{p}.wavelength_max", f"must be > wavelength_min ({irr.wavelength_min:g} m)")
@@ -1308,6 +1335,9 @@ def _line_problems(s: Scenario) -> list[tuple[str, str]]:
             add(f"{p}.span", f"{b.span:g} m: a deck needs at least two rail elements ({2 * h:g} m)")
         if b.end > L + 1e-9 * L:
             add(f"{p}.span", f"the deck reaches {b.end:g} m, beyond the line (0 .. {L:g} m)")
+        if b.damping_ratio >= 1:
+            add(f"{p}.damping_ratio", f"{b.damping_ratio:g} is critical damping or more: a deck's is a few per cent "
+                "(must be < 1)")
         for j, sec in enumerate(t.sections):
             lo, hi = sec.reach
             if lo < b.end - 1e-9 and hi > b.start + 1e-9:
@@ -1407,6 +1437,83 @@ def _warnings(s: Scenario) -> list[str]:
     if r.newmark_gamma < 0.5 or r.newmark_beta < (r.newmark_gamma + 0.5) ** 2 / 4:
         out.append(f"run: Newmark gamma = {r.newmark_gamma:g}, beta = {r.newmark_beta:g} is not unconditionally "
                    "stable (needs gamma >= 1/2 and beta >= (gamma + 1/2)^2 / 4)")
+    return out + _equipment_warnings(s) + _unmet_warnings(s) + _void_gap_warnings(s)
+
+
+def _equipment_warnings(s: Scenario) -> list[str]:
+    """A rigid body on mounts whose mass centre lies outside them (one mount pulls)."""
+    out = []
+    for i, v in enumerate(s.vehicles):
+        for k, e in enumerate(v.equipment):
+            if e.mounts and len(e.mounts) >= 2 and not min(e.mounts) - 1e-9 <= e.position <= max(e.mounts) + 1e-9:
+                out.append(f"vehicles[{i}].equipment[{k}].position: the mass centre at {e.position:g} m lies outside "
+                           f"its mounts ({min(e.mounts):g} .. {max(e.mounts):g} m): the mount nearest it carries more "
+                           "than the item's weight and the far one pulls the car body down")
+    return out
+
+
+def _wheel_ranges(s: Scenario) -> list[tuple[float, float]]:
+    """``(lo, hi)``, m: the stretch of track each wheelset of the train runs over."""
+    r = s.run
+    x_last = r.position(r.n_steps * r.time_step)
+    return [(r.start - lag, x_last - lag) for lag in s.wheelset_lags]
+
+
+def _unmet_warnings(s: Scenario) -> list[str]:
+    """Wheel flats, dipped joints and cosine dips that no wheel meets during the run."""
+    r, out = s.run, []
+    x_last = r.position(r.n_steps * r.time_step)
+    for i, v in enumerate(s.vehicles):
+        for k, fl in enumerate(v.wheel_flats):
+            lag = v.wheelset_lags[fl.wheelset - 1]
+            lo, hi = r.start - lag, x_last - lag
+            j = max(0, math.floor((lo - fl.length - fl.first) / fl.circumference) + 1)
+            if not fl.first + j * fl.circumference < hi:
+                out.append(f"vehicles[{i}].wheel_flats[{k}].first: the flat never meets the rail during the run "
+                           f"(its wheel runs over {lo:g} .. {hi:g} m; the flat meets it from {fl.first:g} m every "
+                           f"{fl.circumference:.4g} m)")
+    ranges = _wheel_ranges(s)
+    for k, irr in enumerate(s.irregularity):
+        if isinstance(irr, DippedJoint):
+            a, b = irr.position - irr.length, irr.position + irr.length
+        elif isinstance(irr, CosineDip):
+            a, b = irr.position, irr.position + irr.length
+        else:
+            continue
+        if not any(lo < b and hi > a for lo, hi in ranges):
+            out.append(f"irregularity[{k}].position: no wheel meets the {irr.kind.replace('_', ' ')} "
+                       f"({a:g} .. {b:g} m) during the run (the wheels run over {min(lo for lo, _ in ranges):g} .. "
+                       f"{max(hi for _, hi in ranges):g} m)")
+    return out
+
+
+def _rail_weight(v: Vehicle) -> float:
+    """N: a vehicle's whole weight on one rail (half of it at 9.81 m/s^2), four times its mean
+    static wheel load: a bound on any wheel's load, impacts included."""
+    m = v.carbody_mass + sum(e.mass for e in v.equipment) + 2 * v.bogie_mass + 4 * v.wheelset_mass
+    return 0.5 * 9.81 * m
+
+
+def _void_gap_warnings(s: Scenario) -> list[str]:
+    """Voids that no wheel passes within a sleeper spacing of, and gaps no deflection closes:
+    above ``MAX_VOID_GAP`` and above the rail's sag as a pinned beam over the voided sleepers
+    and a bay either side under the heaviest vehicle's whole weight on one rail."""
+    t, out = s.track, []
+    if t.model != "dsm" or not t.voids:
+        return out
+    ls, ranges = t.sleeper_spacing, _wheel_ranges(s)
+    load = max(_rail_weight(v) for v in s.vehicles)
+    for i, vd in enumerate(t.voids):
+        x0 = t.nearest_sleeper(vd.position) * ls
+        x1 = x0 + (vd.count - 1) * ls
+        if not any(lo - ls < x1 and hi + ls > x0 for lo, hi in ranges):
+            out.append(f"track.voids[{i}].position: no wheel comes within a sleeper spacing of the voided sleepers "
+                       f"({x0:g} .. {x1:g} m) during the run")
+        span = (vd.count + 1) * ls
+        bound = max(MAX_VOID_GAP, load * span**3 / (48.0 * t.rail_bending_stiffness))
+        if vd.gap > bound:
+            out.append(f"track.voids[{i}].gap: {vd.gap:g} m is more than any deflection closes (at most "
+                       f"{bound:.3g} m: scenario.md): the voided sleepers never bear on their ballast")
     return out
 
 
