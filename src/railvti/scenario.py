@@ -245,7 +245,7 @@ class WheelFlat(_Params):
     wheelset : int
         1..4 within the vehicle, 1 = its leading wheelset.
     depth, length : float
-        m: the flat's depth and its length along the tread.
+        m: the flat's depth (below ``wheel_radius``) and its length along the tread.
     wheel_radius : float
         m: the flat meets the rail every ``2 pi wheel_radius`` of travel.
     first : float
@@ -424,7 +424,7 @@ class Bridge(_Params):
     ``start`` (m): its first support, a rail node; ``span`` (m) to the second, a whole number
     of rail elements.  ``bending_stiffness`` (N m^2) and ``mass_per_length`` (kg/m) per rail
     (half the deck's: the half system); ``damping_ratio``: Rayleigh damping with this ratio
-    at the deck's first two bending frequencies.
+    at the deck's first two bending frequencies, below 1 (critical).
     """
 
     start: NonNegative
@@ -698,7 +698,8 @@ class CosineDip(_Params):
 
 class DippedJoint(_Params):
     """A dipped rail joint, a V of total angle ``angle`` (rad) and legs ``length`` (m):
-    ``r = angle / 2 (length - |x - position|)`` for ``|x - position| <= length``."""
+    ``r = angle / 2 (length - |x - position|)`` for ``|x - position| <= length``; ``angle <=``
+    :data:`MAX_JOINT_ANGLE` (scenario.md)."""
 
     kind: Literal["dipped_joint"]
     position: float
