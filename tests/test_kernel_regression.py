@@ -119,7 +119,13 @@ def test_run_gives_the_recorded_arrays(case):
         d, forces = moving_forces_case()
         raw = run(railvti.scenario_from_dict(d, source=case), moving_forces=forces)
     else:
-        raw = run(railvti.scenario_from_dict(state_case(), source=case), keep_state=True)
+        # the short run ends before the case's dipped joint (82.5 m) and its void at 90 m: the
+        # warnings say so
+        with pytest.warns(railvti.ScenarioWarning) as caught:
+            sc = railvti.scenario_from_dict(state_case(), source=case)
+        assert sorted(str(w.message).split(": ")[1] for w in caught) == ["irregularity[0].position",
+                                                                          "track.voids[1].position"]
+        raw = run(sc, keep_state=True)
     got = raw_arrays(raw)
     with np.load(FIXTURES / f"{case}.npz") as ref:
         assert set(got) == set(ref.files)
