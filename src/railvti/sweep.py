@@ -34,6 +34,7 @@ without a record (and, with ``retry_failed``, those whose record says "failed").
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import copy
 import dataclasses
 import csv
@@ -46,6 +47,7 @@ import math
 import os
 import signal
 import sys
+import threading
 import time
 import traceback
 import warnings
@@ -1284,6 +1286,8 @@ class _Execution:
     def run(self) -> None:
         """Submit and collect until every case has finished or is lost."""
         while True:
+            if self.interrupted:  # a Ctrl-C whose KeyboardInterrupt Python swallowed (in a weakref callback)
+                raise KeyboardInterrupt
             self._submit()
             if not self.pending:
                 break
@@ -1299,6 +1303,8 @@ class _Execution:
                 self._collect(fut, self.pending.pop(fut))
         if self.lost and self._scheduler_gone():
             self.problem = f"lost the connection to the dask scheduler (client {self.dask_client.status})"
+
+    interrupted = False
 
     def stop(self, own_pool: cf.ProcessPoolExecutor | None) -> None:
         """Stop at once (Ctrl-C): cancel the pending cases, write those already finished, and
@@ -1369,6 +1375,26 @@ def _summarise(sweep: Sweep, plan: _Plan, execution: _Execution, t0: float) -> S
                         *_summary_paths(plan.out_dir, plan.mode), execution.problem, ensemble)
 
 
+@contextlib.contextmanager
+def _interrupts(execution: "_Execution"):
+    """While the sweep runs (in the main thread), Ctrl-C also marks ``execution.interrupted``:
+    Python drops a KeyboardInterrupt raised while it runs a weakref callback or a ``__del__``
+    ("Exception ignored in ..."), and the loop then stops at its next turn instead."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def on_sigint(signum, frame):  # noqa: ARG001 - the signal handler's signature
+        execution.interrupted = True
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = None, workers: int | None = None,
               progress: Callable[[int, int, int], None] | None = None, dask_client=None,
               retry_failed: bool = False, mode: str = "time") -> SweepSummary:
@@ -1430,7 +1456,8 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = 
     executor, own_pool = _open_executor(plan, executor, workers, dask_client)
     execution = _Execution(plan, executor, dask_client, progress)
     try:
-        execution.run()
+        with _interrupts(execution):
+            execution.run()
     except KeyboardInterrupt:
         execution.stop(own_pool)
         raise SweepInterrupted(plan.finished(), plan.total, plan.out_dir) from None
