@@ -1,6 +1,6 @@
 """Wheel flat: peak impact force against speed, and the dip in force when the wheel leaves the rail.
 
-Runs preset ``wheel-flat`` (the example coach, a 0.9 mm x 50 mm haversine flat on
+Runs preset ``wheel-flat`` (the example coach, a 0.9 mm x 60 mm haversine flat on
 wheelset 1 meeting the rail first at x = 45 m and then every 2 pi R = 2.890 m, Hertz
 contact, smooth track) at 20-200 km/h, and writes into the output folder:
 

@@ -270,9 +270,9 @@ def test_contact_solve_with_voids_and_hertz_converges_in_a_few_iterations():
 # --------------------------------------------------------------------------- wheel flats
 
 
-def flat_scenario(depth=0.9e-3, contact="linear", speed_kmh=50.0, dt=2e-4):
+def flat_scenario(depth=0.9e-3, contact="linear", speed_kmh=50.0, dt=2e-4, length=0.06):
     d = example(speed_kmh=speed_kmh, time_step=dt, start=40.0, end=70.0)
-    d["vehicles"][0]["wheel_flats"] = [dict(wheelset=2, depth=depth, length=0.05, wheel_radius=0.46, first=45.0)]
+    d["vehicles"][0]["wheel_flats"] = [dict(wheelset=2, depth=depth, length=length, wheel_radius=0.46, first=45.0)]
     if contact == "hertz":
         d["contact"] = dict(model="hertz", constant=5.18e-8)
     return d
@@ -284,10 +284,10 @@ def test_a_flat_under_its_wheel_follows_s2():
     x = sc.run.start + sc.run.speed_ms * got.time
     lag = sc.wheelset_lags[1]
     xw = x - lag
-    C = 2 * math.pi * 0.46
+    C, L = 2 * math.pi * 0.46, sc.vehicles[0].wheel_flats[0].length
     j = np.floor((xw - 45.0) / C)
     local = xw - 45.0 - j * C
-    expected = np.where((xw >= 45.0) & (local <= 0.05), 0.9e-3 / 2 * (1 - np.cos(2 * np.pi * local / 0.05)), 0.0)
+    expected = np.where((xw >= 45.0) & (local <= L), 0.9e-3 / 2 * (1 - np.cos(2 * np.pi * local / L)), 0.0)
     np.testing.assert_allclose(got.irregularity[:, 1], expected, rtol=0, atol=1e-15)
     assert np.all(got.irregularity[:, [0, 2, 3]] == 0.0)
     # at the impact positions x_j + length / 2 the flat's full depth
@@ -296,7 +296,7 @@ def test_a_flat_under_its_wheel_follows_s2():
     from railvti.model import wheel_flat
 
     f = sc.vehicles[0].wheel_flats[0]
-    hits = 45.0 + np.arange(4) * C + 0.025
+    hits = 45.0 + np.arange(4) * C + L / 2
     np.testing.assert_allclose(wheel_flat(f, hits), 0.9e-3, rtol=1e-12)
     assert expected.max() > 0.98 * 0.9e-3  # the run samples the flat near its bottom
 
@@ -316,7 +316,7 @@ def test_a_shallow_flat_with_linear_contact_acts_linearly():
 
 
 def test_a_deep_flat_with_hertz_contact_leaves_the_rail_and_is_counted():
-    ds = railvti.simulate(scenario(flat_scenario(depth=2e-3, contact="hertz", speed_kmh=100.0, dt=1e-4)))
+    ds = railvti.simulate(scenario(flat_scenario(depth=2e-3, contact="hertz", speed_kmh=100.0, dt=1e-4, length=0.09)))
     lost = ds.wheel_contact_loss_steps.values
     assert lost[1] > 0 and lost[[0, 2, 3]].tolist() == [0, 0, 0]
     assert ds.attrs["contact_loss_steps"] == lost[1]
@@ -423,7 +423,7 @@ def test_support_forces_at_rest_and_under_a_slow_train():
     (lambda d: d["track"].update(voids=[dict(position=75.0, gap=-1e-3)]), "track.voids[0].gap", ">= 0"),
     (lambda d: d["track"].update(voids=[dict(position=75.0, gap=1e-3, count=2), dict(position=75.6, gap=1e-3)]),
      "track.voids[1]", "voided twice"),
-    (lambda d: d["vehicles"][0].update(wheel_flats=[dict(wheelset=5, depth=1e-3, length=0.05, wheel_radius=0.46,
+    (lambda d: d["vehicles"][0].update(wheel_flats=[dict(wheelset=5, depth=1e-3, length=0.07, wheel_radius=0.46,
                                                          first=40.0)]),
      "vehicles[0].wheel_flats[0].wheelset", "<= 4"),
     (lambda d: d["output"].update(sleepers=[160.0]), "output.sleepers[0]", "no sleeper"),

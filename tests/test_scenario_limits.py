@@ -44,11 +44,26 @@ def _flat(**kw):
 @pytest.mark.parametrize("depth,bad", [(0.46, True), (0.5, True), (0.3, False), (0.5e-3, False)])
 def test_a_flat_as_deep_as_its_wheel_is_an_error(example_dict, depth, bad):
     d = example_dict
-    d["vehicles"][0]["wheel_flats"] = [_flat(depth=depth)]
+    d["vehicles"][0]["wheel_flats"] = [_flat(depth=depth, length=1.1)]  # 1.1 m: a chord 0.33 m deep
     problems = _problems(d)
     assert (("vehicles[0].wheel_flats[0].depth" in [k for k, _ in problems]) == bad), problems
     if bad:
         assert "not less than the wheel_radius (0.46 m)" in dict(problems)["vehicles[0].wheel_flats[0].depth"]
+
+
+@pytest.mark.parametrize("depth,length,bad", [(0.9e-3, 0.05, True), (0.9e-3, 0.06, False), (0.67e-3, 0.05, False),
+                                              (0.69e-3, 0.05, True), (2e-3, 0.09, False)])
+def test_a_flat_deeper_than_its_chord_is_an_error(example_dict, depth, length, bad):
+    """A flat is a chord of the wheel: depth <= length^2 / (8 R), 0.6793 mm for 50 mm on
+    R = 0.46 m (the exact sagitta R - sqrt(R^2 - L^2/4) is 0.6796 mm, within 0.05 %); the
+    contract's 0.9 mm flat is 60 mm long (0.978 mm allowed)."""
+    d = example_dict
+    d["vehicles"][0]["wheel_flats"] = [_flat(depth=depth, length=length)]
+    problems = dict(_problems(d))
+    assert ("vehicles[0].wheel_flats[0].depth" in problems) == bad, problems
+    if bad:
+        limit = length ** 2 / (8 * 0.46)
+        assert f"depth <= length^2 / (8 R) = {limit:.4g} m" in problems["vehicles[0].wheel_flats[0].depth"]
 
 
 @pytest.mark.parametrize("angle,bad", [(0.2, True), (0.1001, True), (0.1, False), (0.01, False)])

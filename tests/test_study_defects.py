@@ -100,10 +100,10 @@ def test_wheel_flat_example_runs_and_its_impacts_follow_the_frequency_domain(tmp
 
 
 def test_wheel_flat_contact_is_kept_where_the_linear_solution_stays_in_compression(flat, flat_preset):
-    """At 15 km/h the frequency-domain solution with the linearised contact dips to -0.64 P0
-    around the first impact (-0.85 P0 at 20 km/h, -0.42 P0 at 10 km/h): the linear contact
-    stays well in compression, and the Hertz run keeps contact through all four impacts
-    (its least force is 22 kN, 0.36 P0)."""
+    """At 15 km/h the frequency-domain solution with the linearised contact dips to -0.53 P0
+    around the first impact (-0.71 P0 at 20 km/h, -0.36 P0 at 10 km/h): the linear contact
+    stays in compression, and the Hertz run keeps contact through all four impacts (its
+    least force is 28.7 kN, 0.46 P0)."""
     sc = flat.flat_case(flat_preset, 15)
     p0 = float(static_wheel_loads(sc.vehicles[0], sc.run.gravity)[0])
     x_j = flat.impact_positions(sc)

@@ -45,7 +45,7 @@ def test_the_rule_by_hand(comfort_preset, tmp_path):
     joint = [*d["irregularity"], dict(kind="dipped_joint", position=500.3, angle=0.01, length=0.6)]
     assert with_step(d, irregularity=joint).run.time_step == 1e-3
     flat = copy.deepcopy(d["vehicles"])
-    flat[0]["wheel_flats"] = [dict(wheelset=1, depth=0.001, length=0.05, wheel_radius=0.46, first=300.0)]
+    flat[0]["wheel_flats"] = [dict(wheelset=1, depth=0.001, length=0.07, wheel_radius=0.46, first=300.0)]
     assert with_step(d, vehicles=flat).run.time_step == pytest.approx(1e-4, rel=1e-12)
     slow = with_step(d, run=dict(speed_kmh=100.0, end=2000.0), track=dict(elements_per_bay=1))
     assert slow.run.time_step == 2e-3

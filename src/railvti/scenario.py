@@ -1044,7 +1044,7 @@ def _vehicle_problems(v: Vehicle, p: str) -> list[tuple[str, str]]:
 
 def _flat_problems(fl: WheelFlat, q: str) -> list[tuple[str, str]]:
     """One wheel flat (``q`` its key path): shorter than the circumference, not as deep as
-    the wheel's radius."""
+    the wheel's radius, no deeper than its chord allows (``depth <= length^2 / (8 R)``)."""
     out: list[tuple[str, str]] = []
     if fl.length >= fl.circumference:
         out.append((f"{q}.length", f"{fl.length:g} m is not shorter than the wheel's circumference "
@@ -1052,6 +1052,11 @@ def _flat_problems(fl: WheelFlat, q: str) -> list[tuple[str, str]]:
     if fl.depth >= fl.wheel_radius:
         out.append((f"{q}.depth", f"{fl.depth:g} m is not less than the wheel_radius ({fl.wheel_radius:g} m): "
                     "no flat is as deep as the wheel"))
+    elif fl.depth > fl.length ** 2 / (8.0 * fl.wheel_radius) * (1 + 1e-9):
+        out.append((f"{q}.depth", f"{fl.depth:g} m is deeper than a flat {fl.length:g} m long can be on a wheel of "
+                    f"radius {fl.wheel_radius:g} m: a flat is a chord of the wheel, depth <= length^2 / (8 R) = "
+                    f"{fl.length ** 2 / (8.0 * fl.wheel_radius):.4g} m (a {fl.depth:g} m flat is at least "
+                    f"{math.sqrt(8.0 * fl.wheel_radius * fl.depth):.4g} m long)"))
     return out
 
 
