@@ -24,8 +24,8 @@ import scipy.linalg
 
 from .contact import linear_stiffness, static_compression
 from .scenario import Scenario
-from .track import SelfWeight, TrackSystem, VoidSet, build_track, line_elements, nonuniform_bays, supports_at, \
-    void_statics
+from .track import SelfWeight, TrackSystem, VoidSet, build_track, line_elements, merge_ranges, nonuniform_bays, \
+    supports_at, void_statics
 from .vehicle import VehicleModel, build_vehicle, static_wheel_loads
 from .window import TrackWindow, choose_window
 
@@ -505,15 +505,8 @@ class Model:
             return []
         epb, n = t.elements_per_bay, self.window.n_bays
         h = t.sleeper_spacing / epb
-        spans = sorted((max(0, math.ceil(round(b.start / h) / epb) - n), math.floor(round(b.end / h) / epb))
-                       for b in t.bridges)
-        merged = [list(spans[0])]
-        for a, b in spans[1:]:
-            if a <= merged[-1][1] + 1:
-                merged[-1][1] = max(merged[-1][1], b)
-            else:
-                merged.append([a, b])
-        return [(a, b) for a, b in merged]
+        return merge_ranges((max(0, math.ceil(round(b.start / h) / epb) - n), math.floor(round(b.end / h) / epb))
+                            for b in t.bridges)
 
     def first_stretch(self) -> TrackSystem:
         """The modelled track at the start (``track_static`` is its static state)."""

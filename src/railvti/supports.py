@@ -21,8 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["SUPPORT_KEYS", "POSITIVE_KEYS", "SHEAR_KEYS", "SupportsFileError", "SupportTable", "read_supports_file", "unit_field", "field_groups", "line_factors",
-           "line_supports", "varying_keys", "FieldStatistics", "field_statistics", "supports_table_text",
+__all__ = ["SUPPORT_KEYS", "POSITIVE_KEYS", "SHEAR_KEYS", "SupportsFileError", "SupportTable", "read_supports_file",
+           "unit_field", "field_groups", "lognormal", "line_factors",
+           "line_supports", "varying_keys", "changed_sleepers", "FieldStatistics", "field_statistics", "supports_table_text",
            "SUPPORTS_FILE_TOL"]
 
 #: The support values a section, a supports file or a random field may change (extensions.md s.2).
@@ -243,17 +244,20 @@ def _unit_fields(track) -> dict[int, np.ndarray]:
     return out
 
 
+def lognormal(g: np.ndarray, cov: float) -> np.ndarray:
+    """The factor ``f = exp(s g - s^2 / 2)``, ``s^2 = ln(1 + cov^2)``, of a unit Gaussian field
+    ``g``: mean 1 and CoV ``cov``."""
+    s2 = math.log1p(cov * cov)
+    return np.exp(math.sqrt(s2) * g - s2 / 2.0)
+
+
 def line_factors(track) -> dict[str, np.ndarray]:
     """The random factor ``f_k`` of each key with a random field, at every sleeper of the line
     (tables of one key multiply); keys without a field are left out."""
     out: dict[str, np.ndarray] = {}
     g = _unit_fields(track)
     for i, f in enumerate(track.random):
-        if f.cov == 0:
-            factor = np.ones(track.n_bays + 1)
-        else:
-            s2 = math.log1p(f.cov * f.cov)
-            factor = np.exp(math.sqrt(s2) * g[i] - s2 / 2.0)
+        factor = np.ones(track.n_bays + 1) if f.cov == 0 else lognormal(g[i], f.cov)
         out[f.key] = out[f.key] * factor if f.key in out else factor
     return out
 
@@ -306,8 +310,14 @@ def varying_keys(track) -> tuple[str, ...]:
     fields; the decks' own changes are not counted)."""
     if track.model == "rigid" or not (track.sections or track.scattered):
         return ()
+    return tuple(key for key, changed in changed_sleepers(track).items() if changed.any())
+
+
+def changed_sleepers(track) -> dict[str, np.ndarray]:
+    """Per support key, which of the line's sleepers (:func:`line_supports`) differ from the
+    ``[track]`` value."""
     values = line_supports(track)
-    return tuple(key for key in SUPPORT_KEYS if np.any(values[key] != float(getattr(track, key))))
+    return {key: values[key] != float(getattr(track, key)) for key in SUPPORT_KEYS}
 
 
 # --------------------------------------------------------------------------- statistics
@@ -349,8 +359,7 @@ def field_statistics(track) -> list[FieldStatistics]:
         tables = [track.random[i] for i in idx]
         means, covs = [], []
         for i, f in zip(idx, tables):
-            s2 = math.log1p(f.cov * f.cov)
-            factor = np.exp(math.sqrt(s2) * g[i] - s2 / 2.0)
+            factor = lognormal(g[i], f.cov)
             means.append(float(factor.mean()))
             covs.append(float(factor.std(ddof=1) / factor.mean()) if factor.size > 1 else 0.0)
         first = tables[0]

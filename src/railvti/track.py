@@ -18,7 +18,7 @@ import scipy.sparse as sp
 
 from .scenario import Track
 from .supports import SHEAR_KEYS as _SHEAR_KEYS
-from .supports import deterministic_at, line_supports
+from .supports import changed_sleepers, deterministic_at, line_supports
 
 __all__ = [
     "TrackSystem",
@@ -476,23 +476,19 @@ def nonuniform_bays(track: Track) -> list[tuple[int, int]]:
     for lo, hi in [sec.reach for sec in track.sections] + [(b.start, b.end) for b in track.bridges]:
         spans.append((max(0, int(math.floor(lo / ls)) - 1), min(n, int(math.ceil(hi / ls)) + 1)))
     if track.scattered:
-        from .scenario import SUPPORT_KEYS
-
-        line = line_supports(track)
-        odd = np.zeros(n + 1, dtype=bool)
-        for key in SUPPORT_KEYS:
-            odd |= line[key] != float(getattr(track, key))
-        k = np.flatnonzero(odd)
+        k = np.flatnonzero(np.logical_or.reduce(list(changed_sleepers(track).values())))
         if k.size:  # runs of consecutive odd sleepers
             breaks = np.flatnonzero(np.diff(k) > 1)
             first, last = np.r_[k[0], k[breaks + 1]], np.r_[k[breaks], k[-1]]
             spans += [(max(0, int(a) - 1), min(n, int(b) + 1)) for a, b in zip(first, last)]
-    if not spans:
-        return []
-    spans.sort()
-    merged = [list(spans[0])]
-    for a, b in spans[1:]:
-        if a <= merged[-1][1] + 1:
+    return merge_ranges(spans)
+
+
+def merge_ranges(spans) -> list[tuple[int, int]]:
+    """Inclusive integer ranges ``(first, last)`` merged where they overlap or touch, in order."""
+    merged: list[list[int]] = []
+    for a, b in sorted(spans):
+        if merged and a <= merged[-1][1] + 1:
             merged[-1][1] = max(merged[-1][1], b)
         else:
             merged.append([a, b])
