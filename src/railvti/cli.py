@@ -711,7 +711,8 @@ def supports(file: str | None, preset: str | None, csv_path: str | None, png_pat
     import numpy as np
 
     from .recorder import write_text_atomic
-    from .supports import field_statistics, supports_table_text, varying_keys
+    from .summary import support_field_lines
+    from .supports import supports_table_text, varying_keys
     from .track import supports_at
 
     file = _scenario_path(file, preset)
@@ -726,12 +727,8 @@ def supports(file: str | None, preset: str | None, csv_path: str | None, png_pat
         v = values[key]
         click.echo(f"  {key}: mean {v.mean():.4g}, CoV {v.std() / v.mean() if v.mean() else 0.0:.3f}, "
                    f"{v.min():.4g} .. {v.max():.4g} (track {float(getattr(t, key)):.4g})")
-    for st in field_statistics(t):
-        corr = "white" if st.covariance == "white" else f"{st.covariance}, target correlation length " \
-                                                        f"{st.target_length:g} m"
-        click.echo(f"random field {st.name} ({corr}): realised correlation length {st.length:.3g} m")
-        for k, c, m, r in zip(st.keys, st.target_cov, st.mean, st.cov):
-            click.echo(f"  {k}: factor mean {m:.4f}, CoV {r:.4f} (target 1, {c:g})")
+    for line in support_field_lines(t):
+        click.echo(line.strip())
     if csv_path:
         try:
             write_text_atomic(Path(csv_path), supports_table_text(t, values))

@@ -378,12 +378,14 @@ def plot_spectral(ds, out_dir) -> list[Path]:
 
 
 def plot_supports(track, values: dict, path, title: str = "Supports along the line") -> Path:
-    """The support keys that vary along the line (``values``: every key at every sleeper,
-    :func:`railvti.track.supports_at`), one panel per kind (stiffness, damping, mass), each
+    """The support keys that vary along the line (:func:`railvti.supports.varying_keys`;
+    ``values``: every key at every sleeper, :func:`railvti.track.supports_at`), one panel per kind (stiffness, damping, mass), each
     key relative to its ``[track]`` value.  Written as a PNG to ``path``."""
     path = Path(path)
     x = np.arange(track.n_bays + 1) * track.sleeper_spacing
-    keys = [k for k, v in values.items() if np.any(v != float(getattr(track, k)))]
+    from .supports import varying_keys
+
+    keys = varying_keys(track)
     kinds = [kind for kind in ("stiffness", "damping", "mass") if any(k.endswith(kind) for k in keys)] or ["stiffness"]
     plt, fig, ax = _figure(len(kinds), 1, figsize=(11, 2.8 * len(kinds)), sharex=True)
     for a, kind in zip(ax[:, 0], kinds):

@@ -103,7 +103,7 @@ def _track_lines(s: Scenario) -> list[str]:
         changes = ", ".join(f"{key} {getattr(t, key):.4g} -> {value:.4g}" for key, value in sec.changes.items())
         lines.append(f"  section {k + 1}: {sec.start:g} .. {sec.end:g} m" + (f", ramps from {lo:g} and to {hi:g} m"
                      if sec.ramp else "") + f": {changes}")
-    lines += _support_field_lines(t)
+    lines += support_field_lines(t)
     for k, vo in enumerate(t.voids):
         first = t.nearest_sleeper(vo.position)
         where = f"sleeper at {first * t.sleeper_spacing:g} m" if vo.count == 1 else (
@@ -122,9 +122,9 @@ def _track_lines(s: Scenario) -> list[str]:
     return lines
 
 
-def _support_field_lines(t) -> list[str]:
+def support_field_lines(t) -> list[str]:
     """The supports file and the random fields (track-life.md s.6), with each field's realised
-    statistics on the line."""
+    statistics on the line (``railvti check`` and ``railvti supports``)."""
     from .supports import field_statistics, supports_file_table
 
     lines = []
