@@ -367,24 +367,10 @@ def test_the_loop_builds_a_window_over_decks_as_build_track_does(n_spans):
     """The loop's assembly of the window with the decks' places (decks whole, cut, sharing a
     support) and its banded factor against ``build_track`` and LAPACK, at positions along
     the decks."""
-    import numba
-
-    from railvti import kernel
-    from railvti.integrate import _rebuild, _stretch, _window
     from railvti.model import assemble
 
+    from test_supports import assert_the_loop_builds_as_build_track
+
     model = assemble(scenario(viaduct(n_spans)))
-    assert model.rebuilds_in_loop
-    dt = model.scenario.run.time_step
-    a0, a1 = 4 / dt ** 2, 2 / dt
     (first, last), = model.deck_ranges
-    call = numba.njit(lambda rb, st, win: kernel.rebuild_stretch(rb, st, win))
-    for k0 in np.linspace(first, last, 7).astype(int):
-        ref = _stretch(model.stretch(k0, False), a0, a1)
-        st = _stretch(model.stretch(first, False), a0, a1)  # another position's, overwritten
-        rb = _rebuild(model, st, a0, a1, True)
-        win = _window(model, np.array([k0], dtype=np.int64), 1 << 60, True, model.stretch(first, False))
-        call(rb, st, win)
-        for name in ("RM", "RC", "fwd", "bwd", "s2inv"):
-            a, b = getattr(st, name), getattr(ref, name)
-            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max(), err_msg=f"{name} at {k0}")
+    assert_the_loop_builds_as_build_track(model, np.linspace(first, last, 7).astype(int), first, True)

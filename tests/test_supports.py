@@ -21,7 +21,7 @@ from click.testing import CliRunner
 import railvti
 from railvti import kernel
 from railvti.cli import main
-from railvti.integrate import _rebuild, _stretch, run
+from railvti.integrate import _rebuild, _rebuild_on, _stretch, run
 from railvti.model import assemble
 from railvti.scenario import SUPPORT_KEYS, ScenarioError
 from railvti.supports import field_statistics, line_factors, line_supports, unit_field
@@ -165,27 +165,32 @@ def test_window_matches_the_whole_line_on_a_random_line():
     assert got.refactorisations > 400 and ref.refactorisations == 0
 
 
-def test_the_loop_builds_the_window_as_build_track_does():
-    """The loop's own assembly and banded Cholesky factor at several positions of the window
-    against ``build_track`` and LAPACK (``cholesky_banded``) there."""
-    d = line_600()
-    d["track"]["random"] = RANDOM
-    model = assemble(with_window(d, "auto"))
+def assert_the_loop_builds_as_build_track(model, positions, other: int, places: bool) -> None:
+    """The loop's own assembly and banded Cholesky factor of the window at each first bay of
+    ``positions``, written over the stretch built at ``other`` (``places``: the layout with
+    the decks' places), against ``build_track`` and LAPACK (``cholesky_banded``) there."""
+    from railvti.integrate import _window
+
     assert model.rebuilds_in_loop
     dt, beta, gamma = model.scenario.run.time_step, 0.25, 0.5
     a0, a1 = 1 / (beta * dt * dt), gamma / (beta * dt)
-    from railvti.integrate import _window
-
     call = numba.njit(lambda rb, st, win: kernel.rebuild_stretch(rb, st, win))
-    for k0 in (3, 250, model.window.last_bay - 1):
+    for k0 in positions:
         ref = _stretch(model.stretch(k0, False), a0, a1)
-        st = _stretch(model.stretch(0, False), a0, a1)  # another position's, overwritten
-        rb = _rebuild(model, st, a0, a1, False)
-        win = _window(model, np.array([k0], dtype=np.int64), 1 << 60, True, model.track)
+        st = _stretch(model.stretch(other, False), a0, a1)  # another position's, overwritten
+        rb = _rebuild_on(_rebuild(model, a0, a1), st, places, model.scenario.track.scattered)
+        win = _window(model, np.array([k0], dtype=np.int64), 1 << 60, True, model.stretch(other, False))
         call(rb, st, win)
         for name in ("RM", "RC", "fwd", "bwd", "s2inv"):
             a, b = getattr(st, name), getattr(ref, name)
             np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max(), err_msg=f"{name} at {k0}")
+
+
+def test_the_loop_builds_the_window_as_build_track_does():
+    d = line_600()
+    d["track"]["random"] = RANDOM
+    model = assemble(with_window(d, "auto"))
+    assert_the_loop_builds_as_build_track(model, (3, 250, model.window.last_bay - 1), 0, False)
 
 
 def test_random_fields_are_built_out_of_the_rail_geometry():

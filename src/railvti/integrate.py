@@ -283,7 +283,10 @@ class _Stepper:
         self.track = kernel.Track(_stretch(system, self.a0, self.a1),
                                   _window(model, self.k0, model.next_stop(k0, at_end), hold, system), tm, cols)
         if model.rebuilds_in_loop:  # its work arrays have the size of this stretch's layout
-            self.rebuild = _rebuild(model, self.track.stretch, self.a0, self.a1, model.covers_deck(k0))
+            if self.rebuild is None:
+                self.rebuild = _rebuild(model, self.a0, self.a1)
+            self.rebuild = _rebuild_on(self.rebuild, self.track.stretch, model.covers_deck(k0),
+                                       model.scenario.track.scattered)
 
     def _chunk_buffers(self, n0: int, n1: int) -> np.ndarray:
         """Fresh rows for the kept steps among ``n0 + 1 .. n1`` in every recorder; those steps."""
@@ -369,10 +372,10 @@ class _Stepper:
                         bridge[:, 0].copy(), bridge[:, 1].copy())
 
 
-def _rebuild(model: Model, st: kernel.Stretch, a0: float, a1: float, places: bool) -> kernel.Rebuild:
+def _rebuild(model: Model, a0: float, a1: float) -> kernel.Rebuild:
     """The bundle with which the loop rebuilds the window where its supports change or it
     holds decks: the line's values at every sleeper, its decks, the window positions that
-    need their own matrices; ``places``: the stretch ``st`` has the decks' places."""
+    need their own matrices (its per-stretch fields are given by :func:`_rebuild_on`)."""
     t = model.scenario.track
     values = supports_at(t, np.arange(t.n_bays + 1))
     par = np.ascontiguousarray(np.stack([values[key] for key in SUPPORT_KEYS], axis=1))
@@ -388,11 +391,18 @@ def _rebuild(model: Model, st: kernel.Stretch, a0: float, a1: float, places: boo
         decks[j] = round(br.start / h), round(br.end / h), slot
         Kd[j], Md[j] = rail_element_matrices(br.bending_stiffness, br.mass_per_length, h)
         dray[j] = br.rayleigh()
-    n, bw = st.RM.shape[0], (st.RM.shape[1] - 1) // 2
+    empty = np.zeros((0, 0), dtype=np.int64)
     return kernel.Rebuild(par, Ke, Me, float(t.rail_damping_alpha), float(t.rail_damping_beta), a0, a1,
-                          int(model.front_held), own, int(places), 2 if t.decks_touch else 1, decks, Kd, Md, dray,
-                          np.full(nd, float(t.ballast_mass) / t.elements_per_bay), int(t.scattered and not places),
-                          np.zeros((st.node_dof.size, 3), dtype=np.int64), np.zeros((3, n, bw + 1)))
+                          int(model.front_held), own, 0, 2 if t.decks_touch else 1, decks, Kd, Md, dray,
+                          np.full(nd, float(t.ballast_mass) / t.elements_per_bay), 0, empty, np.zeros((3, 0, 0)))
+
+
+def _rebuild_on(rb: kernel.Rebuild, st: kernel.Stretch, places: bool, scattered: bool) -> kernel.Rebuild:
+    """``rb`` for the stretch ``st`` (``places``: it has the decks' places): its layout, how
+    the cached columns are keyed, and work arrays of its size."""
+    n, bw = st.RM.shape[0], (st.RM.shape[1] - 1) // 2
+    return rb._replace(places=int(places), line_keyed=int(scattered and not places),
+                       flags=np.zeros((st.node_dof.size, 3), dtype=np.int64), ab=np.zeros((3, n, bw + 1)))
 
 
 def _supports(model: Model, n_dof: int) -> kernel.Supports:
