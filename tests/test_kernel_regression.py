@@ -12,7 +12,11 @@ instead of scipy's sparse sums and LAPACK's; the same matrices, rounded otherwis
 - Over the section, displacements and forces still agree to 1e-12. An acceleration is
   Newmark's ``a0 (x - D) - ...`` with ``a0 = 1 / (beta dt^2)``, so a rounding of 1e-12 of
   the displacement it comes from reaches it multiplied by ``a0``: it is compared with that
-  bound.
+  bound.  The same holds for every case since the parts for settlement were added
+  (track-life.md s.7): LLVM compiles the loop's vectorised (fastmath) sums into other
+  instruction orders, displacements still agree to 1e-12 and accelerations to that bound;
+  a support force ``k d + c d'`` takes its rate's rounding, ``a1 = gamma / (beta dt)``
+  times that of ``d``, so it agrees within ``1e-12 (1 + c a1 / k)`` of its largest.
 - Over the deck, the run is as sensitive to rounding as its stiff deck makes it (an element
   stiffness ``12 EI / h^3`` of 1.5e13 N/m against the 1.4e8 N/m ballast spring that carries
   the track on it). The test measures that sensitivity: the same run with the deck's EI
@@ -46,8 +50,7 @@ PROVENANCE = {"railvti_version", "date_created", "scenario", "source", "history"
 
 #: the cases' Newmark beta (the scenario's default)
 BETA = 0.25
-#: cases rebuilt by the loop (see above), and each acceleration's displacement
-REBUILT = {"section-two-vehicles-braking", "deck-window"}
+#: each acceleration's displacement (see above)
 ACCELERATION_OF = {"carbody_acceleration": "carbody_displacement",
                    "max_abs_carbody_centre_acceleration": "carbody_displacement",
                    "bridge_acceleration": "bridge_displacement", "max_abs_bridge_acceleration": "bridge_displacement"}
@@ -81,13 +84,23 @@ def rounding_bounds(case: str, ds) -> dict:
     return out
 
 
+#: each support force's spring and damper keys
+SUPPORT_FORCE = {"pad_force": ("pad_stiffness", "pad_damping"), "ballast_force": ("ballast_stiffness", "ballast_damping"),
+                 "subgrade_force": ("subgrade_stiffness", "subgrade_damping")}
+
+
 def rounding_bound(case: str, name: str, ref, sensitivity: dict) -> float:
-    """The absolute tolerance beyond 1e-12: for an acceleration of a case rebuilt over a
-    section ``a0`` times 1e-12 of the largest displacement it comes from; over a deck the
-    measured sensitivity; else 0."""
+    """The absolute tolerance beyond 1e-12: for an acceleration ``a0`` times 1e-12 of the
+    largest displacement it comes from, for a support force its damper's share (above);
+    over a deck the measured sensitivity; else 0."""
     if name in sensitivity:
         return sensitivity[name]
-    if case not in REBUILT or name not in ACCELERATION_OF:
+    if name in SUPPORT_FORCE:
+        track = CASES[case]()["track"]
+        k, c = (track[key] for key in SUPPORT_FORCE[name])
+        a1 = 0.5 / (BETA * ref.attrs["time_step"])
+        return RTOL * (1.0 + c * a1 / k) * float(np.abs(ref[name].values).max())
+    if name not in ACCELERATION_OF:
         return 0.0
     a0 = 1.0 / (BETA * ref.attrs["time_step"] ** 2)
     return RTOL * a0 * float(np.abs(ref[ACCELERATION_OF[name]].values).max())
@@ -127,7 +140,10 @@ def test_run_gives_the_recorded_arrays(case):
                                                                           "track.voids[1].position"]
         raw = run(sc, keep_state=True)
     got = raw_arrays(raw)
+    a0 = 1.0 / (BETA * raw.time[1] ** 2) if raw.time.size > 1 else 0.0
     with np.load(FIXTURES / f"{case}.npz") as ref:
         assert set(got) == set(ref.files)
         for name in ref.files:
-            assert_same(name, got[name], ref[name])
+            disp = ACCELERATION_OF.get(name)
+            bound = RTOL * a0 * float(np.abs(ref[disp]).max()) if disp in ref.files else 0.0
+            assert_same(name, got[name], ref[name], bound)

@@ -100,6 +100,11 @@ class RunStats:
         Largest and smallest rail displacement (m) at each envelope node.
     envelope_force : ndarray (n_sleepers, 4)
         Largest pad, largest and smallest ballast, largest subgrade force (N) per envelope sleeper.
+    axle_force : ndarray (n_sleepers, n_w, 2) or None
+        With :attr:`railvti.model.Model.axle_loads`: per envelope sleeper and wheelset, the
+        largest ballast and subgrade force (N, total) while that wheelset was the nearest.
+    min_force : ndarray (n_sleepers, 2) or None
+        With it, the smallest ballast and subgrade force (N) per envelope sleeper.
     max_bridge_displacement, max_abs_bridge_acceleration : ndarray
         m and m/s^2 at each bridge point.
     """
@@ -122,6 +127,8 @@ class RunStats:
     envelope_force: np.ndarray = None
     max_bridge_displacement: np.ndarray = None
     max_abs_bridge_acceleration: np.ndarray = None
+    axle_force: np.ndarray | None = None
+    min_force: np.ndarray | None = None
 
 
 def _stretch(system, a0: float, a1: float) -> kernel.Stretch:
@@ -259,7 +266,9 @@ class _Stepper:
                 int(ts.n_envelope), int(ts.envelope_nodes[0]), ts.envelope_rail_static, ts.output,
                 np.repeat(ts.envelope_rail_static[:, None], 2, axis=1).copy(),
                 self.static_forces[:ts.n_envelope][:, [0, 1, 1, 2]].copy(), np.zeros(3),
-                np.zeros((0, ts.output.size, 3)))
+                np.zeros((0, ts.output.size, 3)),
+                np.full((ts.n_envelope if model.axle_loads else 0, nw, 2), -np.inf),
+                np.full((ts.n_envelope if model.axle_loads else 0, 2), np.inf))
 
     def _at_line_end(self, k0: int) -> bool:
         return not self.model.front_held or k0 == self.model.window.last_bay
@@ -369,7 +378,9 @@ class _Stepper:
         return RunStats(float(max_acc), float(max_lam), float(min_lam), np.asarray(self.rail.peak), int(counts[0]),
                         int(counts[1]), self.model.n_steps, int(self.k0[0]), int(counts[2]), sm.wheel_loss,
                         closed, int(counts[3]), int(counts[4]), int(counts[5]), env_rail, env_force,
-                        bridge[:, 0].copy(), bridge[:, 1].copy())
+                        bridge[:, 0].copy(), bridge[:, 1].copy(),
+                        self.sleepers.axle_peak.copy() if self.model.axle_loads else None,
+                        self.sleepers.force_min.copy() if self.model.axle_loads else None)
 
 
 def _rebuild(model: Model, a0: float, a1: float) -> kernel.Rebuild:
@@ -411,10 +422,10 @@ def _supports(model: Model, n_dof: int) -> kernel.Supports:
     nvd, nw = vd.size, model.train.lags.size
     status, mu, inside = (a.copy() for a in model.void_static)
     z_int = lambda: np.zeros(nvd, dtype=np.int64)  # noqa: E731
-    return kernel.Supports(vd.sleeper, vd.gap, vd.stiffness, vd.damping, vd.d_g, vd.lam_g, np.zeros((nvd, n_dof)),
-                           np.zeros((nvd, 2), dtype=np.int64), -np.ones(nvd, dtype=np.int64), status, mu, inside,
-                           z_int(), z_int(), z_int(), np.zeros(1, dtype=np.int64), np.zeros((nw, nvd)),
-                           np.zeros((nvd, nvd)), np.zeros(nvd), np.zeros(nvd), z_int())
+    return kernel.Supports(vd.sleeper, vd.gap, vd.stiffness, vd.damping, vd.d_g, vd.lam_g, vd.under,
+                           np.zeros((nvd, n_dof)), np.zeros((nvd, 2), dtype=np.int64), -np.ones(nvd, dtype=np.int64),
+                           status, mu, inside, z_int(), z_int(), z_int(), z_int(), np.zeros(1, dtype=np.int64),
+                           np.zeros((nw, nvd)), np.zeros((nvd, nvd)), np.zeros(nvd), np.zeros(nvd), z_int())
 
 
 def prepare(scenario: Scenario) -> None:
@@ -518,15 +529,17 @@ def _start_sleeper_forces(model: Model, static_forces: np.ndarray) -> np.ndarray
             continue
         du = int(system.rail_u[j * epb])
         u = ts.static[i] + model.track_static[[du, du + 2, du + 3]]
-        k_rs, _, k_sb, _, k_bs, _ = ts.params[i]
+        k_rs, _, k_sb, _, k_bs, _, off_b, off_s = ts.params[i]
         v = ts.void[i]
-        ballast = k_sb * (u[1] - u[2])
+        f = [k_rs * (u[0] - u[1]), k_sb * (u[1] - u[2] - off_b), k_bs * (u[2] - off_s)]
         if v >= 0:
+            c = 1 + int(vd.under[v])
+            d = u[1] - u[2] if c == 1 else u[2]
             if not inside[v]:
-                ballast = k_sb * max(u[1] - u[2] - vd.gap[v], 0.0)
+                f[c] = vd.stiffness[v] * max(d - vd.gap[v], 0.0)
             else:
-                ballast = ballast - (mu[v] + vd.lam_g[v]) if status[v] else 0.0  # open: exactly none
-        out[o] = [k_rs * (u[0] - u[1]), ballast, k_bs * u[2]]
+                f[c] = f[c] - (mu[v] + vd.lam_g[v]) if status[v] else 0.0  # open: exactly none
+        out[o] = f
     return out
 
 

@@ -96,15 +96,16 @@ Contact = namedtuple("Contact", "mode kh delta0 lam W dstar")
 Hertz = namedtuple("Hertz", "G")
 #: Work of the contact solve: Newton's ``J``, ``R`` and ``step``, the elimination's ``work``.
 Newton = namedtuple("Newton", "J R step work")
-#: The line's unilateral supports (voids under sleepers): sleeper, gap, ballast k and c, the
-#: self-weight ``dg`` and correction ``mug``; state: the column ``g = A_t^-1 (e_w - e_b)``, its
+#: The line's unilateral supports (voids under sleepers or under their ballast masses):
+#: sleeper, gap, the k and c across it, the self-weight ``dg`` and correction ``mug``, ``under``
+#: (0 the sleeper, 1 its ballast mass); state: the column ``g = A_t^-1 (e_w - e_b)``, its
 #: ``span`` and the window position it is valid for (``tag``, -1 none), ``status`` (0 open, 1
 #: closed, 2 at its gap), correction ``mu``, ``inside`` the window, steps ``closed``; this
-#: step's: the supports on the stretch (``act``, their sleeper DOF ``wdof``, ``na[0]`` of
-#: them), their couplings ``X`` (wheels) and ``Y`` (each other), free compression ``dva`` and
-#: rate ``hva``, and each one's status changes ``flips``.
-Supports = namedtuple("Supports", "sl gap k c dg mug g span tag status mu inside closed act wdof na X Y dva hva "
-                                  "flips")
+#: step's: the supports on the stretch (``act``, the DOF above and below each gap ``wdof``,
+#: ``bdof`` (-1: the ground), ``na[0]`` of them), their couplings ``X`` (wheels) and ``Y``
+#: (each other), free compression ``dva`` and rate ``hva``, and each one's status changes ``flips``.
+Supports = namedtuple("Supports", "sl gap k c dg mug under g span tag status mu inside closed act wdof bdof na X Y "
+                                  "dva hva flips")
 #: Summaries over every step from ``n_settle``: ``values`` (largest car body centre
 #: acceleration, largest and smallest contact force), the centres' rows of ``P``, ``counts``
 #: (tension steps, loss steps, columns computed, most contact iterations, unconverged
@@ -123,10 +124,14 @@ RailPoints = namedtuple("RailPoints", "elem N ug deck peak out")
 BridgePoints = namedtuple("BridgePoints", "elem N off deck ug peak out_d out_a")
 #: Followed sleepers (the envelope's first, consecutive, then the kept ones): line sleeper,
 #: ``u_g`` (rail, sleeper, ballast), k/c of pad, ballast, subgrade, index into
-#: :class:`Supports` or -1; the envelope's size, first rail node and ``u_g`` at its nodes; which
-#: are kept; the envelopes (state), one sleeper's forces (work) and the chunk's kept rows.
+#: :class:`Supports` or -1 (``par`` columns 6 and 7: the gap a settled sleeper's ballast or
+#: subgrade spring acts across while it stays closed, track-life.md s.7.3); the envelope's
+#: size, first rail node and ``u_g`` at its nodes; which are kept; the envelopes (state), one
+#: sleeper's forces (work) and the chunk's kept rows; for settlement (track-life.md s.7.1,
+#: first dimension 0 otherwise) each envelope sleeper's largest ballast and subgrade force
+#: while each axle is the nearest (``axle_peak``) and their smallest (``force_min``).
 SleeperSet = namedtuple("SleeperSet", "sl static par void n_env env_node0 env_rail_static kept env_rail env_force "
-                                      "forces out")
+                                      "forces out axle_peak force_min")
 #: The full state (track on the stretch, then vehicles) at the chunk's kept steps.
 StateRecord = namedtuple("StateRecord", "D V")
 #: The window's matrices rebuilt in the loop as it moves over supports that change or over
@@ -678,7 +683,8 @@ def solve_track(st, tm, wh, con, sup):
     if sup is not None:
         for a in range(sup.na[0]):
             b[sup.wdof[a]] += sup.mu[sup.act[a]]
-            b[sup.wdof[a] + 1] -= sup.mu[sup.act[a]]
+            if sup.bdof[a] >= 0:
+                b[sup.bdof[a]] -= sup.mu[sup.act[a]]
     chol_solve(st.fwd, st.bwd, st.s2inv, b, 0)  # a literal 0: its own compiled solve, 4 % faster
 
 
@@ -822,10 +828,11 @@ def supports_on_stretch(st, win, sup, counts):
         if j < 0 or j >= win.n_support_sl:
             sup.inside[v] = 0
             continue
-        wd = st.node_dof[j * win.epb] + 2
+        wd = st.node_dof[j * win.epb] + 2 + sup.under[v]
+        bd = wd + 1 if sup.under[v] == 0 else -1
         if sup.tag[v] != k0:
             counts[2] += 1
-            inverse_column(st, sup.g[v], sup.span[v], wd, wd + 1)
+            inverse_column(st, sup.g[v], sup.span[v], wd, bd)
             sup.tag[v] = k0
         if sup.inside[v] == 0:
             sup.inside[v] = 1
@@ -833,8 +840,15 @@ def supports_on_stretch(st, win, sup, counts):
             sup.status[v] = 1 if sup.dg[v] > sup.gap[v] else 0
         sup.act[na] = v
         sup.wdof[na] = wd
+        sup.bdof[na] = bd
         na += 1
     sup.na[0] = na
+
+
+@numba.njit(**_PART)
+def across(x, w, b):
+    """``x[w] - x[b]``, the ground (``b < 0``) at 0."""
+    return x[w] - x[b] if b >= 0 else x[w]
 
 
 @numba.njit(**_PART)
@@ -843,18 +857,17 @@ def support_terms(sch, st, tm, wh, sup):
     to each other (``Y``)."""
     for a in range(sup.na[0]):
         v = sup.act[a]
-        wd = sup.wdof[a]
+        wd, bd = sup.wdof[a], sup.bdof[a]
         g = sup.g[v]
         sup.dva[a] = dot_range(g, tm.b, sup.span[v, 0], sup.span[v, 1])
-        sup.hva[a] = -(sch.a1 * (tm.D[wd] - tm.D[wd + 1]) + sch.a4 * (tm.V[wd] - tm.V[wd + 1])
-                       + sch.a5 * (tm.A[wd] - tm.A[wd + 1]))
+        sup.hva[a] = -(sch.a1 * across(tm.D, wd, bd) + sch.a4 * across(tm.V, wd, bd) + sch.a5 * across(tm.A, wd, bd))
         for s in range(wh.lags.shape[0]):
             x_ = 0.0
             for j in range(4):
                 x_ += wh.Ns[s, j] * g[st.node_dof[wh.el[s] + j // 2] + j % 2]
             sup.X[s, a] = x_
         for b in range(sup.na[0]):
-            sup.Y[b, a] = g[sup.wdof[b]] - g[sup.wdof[b] + 1]
+            sup.Y[b, a] = across(g, sup.wdof[b], sup.bdof[b])
 
 
 @numba.njit(**_PART)
@@ -979,9 +992,10 @@ def count_closed(st, win, tm, sup):
     """Count a step for each support that bears on its ballast."""
     for v in range(sup.sl.shape[0]):
         if sup.inside[v] == 1:
-            wd = st.node_dof[(sup.sl[v] - win.k0[0]) * win.epb] + 2
-            d = tm.D[wd] - tm.D[wd + 1]
-            rate = tm.V[wd] - tm.V[wd + 1]
+            wd = st.node_dof[(sup.sl[v] - win.k0[0]) * win.epb] + 2 + sup.under[v]
+            bd = wd + 1 if sup.under[v] == 0 else -1
+            d = across(tm.D, wd, bd)
+            rate = across(tm.V, wd, bd)
             f = sup.k[v] * (sup.dg[v] + d) + sup.c[v] * rate - (sup.mu[v] + sup.mug[v])
             if f > 1e-9 * sup.k[v] * (sup.gap[v] if sup.gap[v] > 1e-6 else 1e-6):
                 sup.closed[v] += 1
@@ -1013,16 +1027,17 @@ def sleeper_forces(i, st, win, tm, ss, sup):
         vb = tm.V[du + 3]
     par = ss.par
     ss.forces[0] = par[i, 0] * (ur - w) + par[i, 1] * (vr - vw)
-    lin = par[i, 2] * (w - b) + par[i, 3] * (vw - vb)
-    ss.forces[1] = lin
+    ss.forces[1] = par[i, 2] * (w - b - par[i, 6]) + par[i, 3] * (vw - vb)
+    ss.forces[2] = par[i, 4] * (b - par[i, 7]) + par[i, 5] * vb
     if sup is not None:
         v = ss.void[i]
         if v >= 0:
-            if sup.inside[v] == 1:
-                ss.forces[1] = 0.0 if sup.status[v] == 0 else lin - (sup.mu[v] + sup.mug[v])  # open: exactly none
+            c = 1 + sup.under[v]
+            d = w - b if sup.under[v] == 0 else b
+            if sup.inside[v] == 1:  # open: exactly none
+                ss.forces[c] = 0.0 if sup.status[v] == 0 else ss.forces[c] - (sup.mu[v] + sup.mug[v])
             else:
-                ss.forces[1] = par[i, 2] * (w - b - sup.gap[v] if w - b - sup.gap[v] > 0.0 else 0.0)
-    ss.forces[2] = par[i, 4] * b + par[i, 5] * vb
+                ss.forces[c] = sup.k[v] * (d - sup.gap[v] if d - sup.gap[v] > 0.0 else 0.0)
 
 
 @numba.njit(**_PART)
@@ -1111,7 +1126,27 @@ def record_summary(vm, con, sm, P):
 
 
 @numba.njit(**_PART)
-def record_envelope(st, win, tm, ss, sup):
+def record_axle_loads(i, xl, lags, ls, ss):
+    """Envelope sleeper ``i``'s ballast and subgrade forces (in ``ss.forces``) into the peaks
+    of the axle nearest it and into its minima (track-life.md s.7.1)."""
+    x = ss.sl[i] * ls
+    near = 0
+    best = abs(xl - lags[0] - x)
+    for a in range(1, lags.shape[0]):
+        d = abs(xl - lags[a] - x)
+        if d < best:
+            best = d
+            near = a
+    for c in range(2):
+        f = ss.forces[1 + c]
+        if f > ss.axle_peak[i, near, c]:
+            ss.axle_peak[i, near, c] = f
+        if f < ss.force_min[i, c]:
+            ss.force_min[i, c] = f
+
+
+@numba.njit(**_PART)
+def record_envelope(xl, lags, st, win, tm, ss, sup):
     """The envelope of the sleeper forces and the rail displacement, where the window is."""
     k0 = win.k0[0]
     lo = k0 - ss.sl[0] if k0 - ss.sl[0] > 0 else 0
@@ -1129,6 +1164,8 @@ def record_envelope(st, win, tm, ss, sup):
             ef[i, 2] = f[1]
         if f[2] > ef[i, 3]:
             ef[i, 3] = f[2]
+        if ss.axle_peak.shape[0] > 0:
+            record_axle_loads(i, xl, lags, win.ls, ss)
     n_nodes = ss.env_rail_static.shape[0]
     lo = k0 * win.epb - ss.env_node0 if k0 * win.epb - ss.env_node0 > 0 else 0
     hi = (k0 + win.n_bays) * win.epb + 1 - ss.env_node0
@@ -1251,7 +1288,7 @@ def steps(n_first, n_start, n_last, rt, sch, track, train, solve, rec, sup, ss, 
             record_summary(vm, con, sm, kp.P)
             if ss is not None:
                 if ss.n_env > 0 and on_track:
-                    record_envelope(st, win, tm, ss, sup)
+                    record_envelope(xl, wh.lags, st, win, tm, ss, sup)
         if row >= 0:
             record_kept(row, vm, con, kp)
             if ss is not None:

@@ -30,6 +30,7 @@ from .vehicle import VehicleModel, build_vehicle, static_wheel_loads
 from .window import TrackWindow, choose_window
 
 __all__ = ["Train", "build_train", "Excitation", "Outputs", "LineVoids", "TrackedSleepers", "Model", "assemble",
+           "Settlement", "closed_voids",
            "settle_step", "step_positions"]
 
 CONTACT_LINEAR, CONTACT_HERTZ, CONTACT_PRESCRIBED = 0, 1, 2
@@ -205,21 +206,26 @@ def wheel_flat(flat, x) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class LineVoids:
-    """The line's voided sleepers, with their self-weight state (extensions.md s.2).
+    """The line's voids stepped as unilateral supports, with their self-weight state
+    (extensions.md s.2, track-life.md s.7.3).
 
     Attributes
     ----------
     sleeper : ndarray of int
-        Line index of each voided sleeper (its position is ``sleeper * l_s``).
+        Line index of each void's sleeper (its position is ``sleeper * l_s``).
     gap : ndarray
         m.
     stiffness, damping : ndarray
-        The ballast spring (N/m) and damper (N s/m) under each (the sections' values there).
+        The spring (N/m) and damper (N s/m) across each gap (the sections' values there):
+        the ballast's under a sleeper, the subgrade's under a ballast mass.
     d_g : ndarray
-        ``w - b`` in the self-weight state, m.
+        The compression across the gap in the self-weight state, m: ``w - b`` under a
+        sleeper, ``b`` under a ballast mass.
     lam_g : ndarray
         The correction force of the self-weight state, ``k min(d_g, gap)`` (N): the track's
-        matrices keep every ballast spring, and a void adds ``lam (e_w - e_b)``.
+        matrices keep every spring, and a void adds ``lam (e_w - e_b)`` (``e_b``: 0 for the ground).
+    under : ndarray of int
+        0: the gap is under the sleeper; 1: under its ballast mass.
     """
 
     sleeper: np.ndarray
@@ -228,24 +234,49 @@ class LineVoids:
     damping: np.ndarray
     d_g: np.ndarray
     lam_g: np.ndarray
+    under: np.ndarray
 
     @property
     def size(self) -> int:
         return int(self.sleeper.size)
 
+    @property
+    def keys(self) -> set:
+        """``(line sleeper, under)`` of each."""
+        return {(int(k), int(u)) for k, u in zip(self.sleeper, self.under)}
 
-def _line_voids(track, self_weight: SelfWeight | None) -> LineVoids:
-    pairs = track.void_sleepers if self_weight is not None else ()
-    k = np.array([p[0] for p in pairs], dtype=np.int64)
-    gap = np.array([p[1] for p in pairs], dtype=float)
+
+def _line_voids(track, self_weight: SelfWeight | None, stepped=None) -> LineVoids:
+    """The voids stepped as unilateral supports: all of them, or those of ``stepped`` (a set
+    of ``(line sleeper, under)``), the others closed springs with their gap as an offset."""
+    triples = track.void_sleepers if self_weight is not None else ()
+    triples = [t for t in triples if stepped is None or (t[0], t[2]) in stepped]
+    k = np.array([t[0] for t in triples], dtype=np.int64)
+    gap = np.array([t[1] for t in triples], dtype=float)
+    under = np.array([t[2] for t in triples], dtype=np.int64)
     if not k.size:
         z = np.zeros(0)
-        return LineVoids(k, z, z, z, z, z)
+        return LineVoids(k, z, z, z, z, z, under)
     sv = supports_at(track, k)
     ug = self_weight.at_sleepers(k)
-    d_g = ug["sleeper"] - ug["ballast"]
-    return LineVoids(k, gap, sv["ballast_stiffness"], sv["ballast_damping"], d_g,
-                     sv["ballast_stiffness"] * np.minimum(d_g, gap))
+    d_g = np.where(under == 1, ug["ballast"], ug["sleeper"] - ug["ballast"])
+    stiffness = np.where(under == 1, sv["subgrade_stiffness"], sv["ballast_stiffness"])
+    damping = np.where(under == 1, sv["subgrade_damping"], sv["ballast_damping"])
+    return LineVoids(k, gap, stiffness, damping, d_g, stiffness * np.minimum(d_g, gap), under)
+
+
+def closed_voids(track, self_weight: SelfWeight, margin: float = 0.0) -> set:
+    """``(line sleeper, under)`` of the voids that bear (their gap closed by more than
+    ``margin``, m) in the self-weight state."""
+    triples = track.void_sleepers
+    if not triples:
+        return set()
+    k = np.array([t[0] for t in triples], dtype=np.int64)
+    under = np.array([t[2] for t in triples], dtype=np.int64)
+    gap = np.array([t[1] for t in triples], dtype=float)
+    ug = self_weight.at_sleepers(k)
+    d_g = np.where(under == 1, ug["ballast"], ug["sleeper"] - ug["ballast"])
+    return {(int(a), int(b)) for a, b, closed in zip(k, under, d_g - gap > margin) if closed}
 
 
 @dataclass(frozen=True, eq=False)
@@ -259,8 +290,10 @@ class TrackedSleepers:
         Line index of each.
     static : ndarray (n, 3)
         ``u_g`` of the rail above it, the sleeper and its ballast mass, m.
-    params : ndarray (n, 6)
-        ``k_rs, c_rs, k_sb, c_sb, k_bs, c_bs`` there.
+    params : ndarray (n, 8)
+        ``k_rs, c_rs, k_sb, c_sb, k_bs, c_bs`` there, and the gap (m) under the sleeper and
+        under its ballast mass of a void that is not stepped as a unilateral support (a
+        closed spring that acts across its gap, track-life.md s.7.3), else 0.
     void : ndarray of int
         Index into :class:`LineVoids`, or -1.
     n_envelope : int
@@ -285,13 +318,15 @@ class TrackedSleepers:
     def static_forces(self, voids: LineVoids) -> np.ndarray:
         """Pad, ballast and subgrade force (N, compression positive) in the self-weight state, (n, 3)."""
         u, w, b = self.static.T
-        k_rs, _, k_sb, _, k_bs, _ = self.params.T
-        ballast = k_sb * (w - b)
+        k_rs, _, k_sb, _, k_bs, _, off_b, off_s = self.params.T
+        ballast = k_sb * np.maximum(w - b - off_b, 0.0)
+        subgrade = k_bs * np.maximum(b - off_s, 0.0)
         v = self.void >= 0
         if v.any():
-            gap = voids.gap[self.void[v]]
-            ballast[v] = k_sb[v] * np.maximum(w[v] - b[v] - gap, 0.0)
-        return np.stack([k_rs * (u - w), ballast, k_bs * b], axis=1)
+            gap, under = voids.gap[self.void[v]], voids.under[self.void[v]]
+            ballast[v] = np.where(under == 0, k_sb[v] * np.maximum(w[v] - b[v] - gap, 0.0), ballast[v])
+            subgrade[v] = np.where(under == 1, k_bs[v] * np.maximum(b[v] - gap, 0.0), subgrade[v])
+        return np.stack([k_rs * (u - w), ballast, subgrade], axis=1)
 
 
 def envelope_range(scenario: Scenario) -> tuple[int, int] | None:
@@ -313,12 +348,20 @@ def _tracked_sleepers(scenario: Scenario, self_weight: SelfWeight | None, voids:
     k = np.concatenate([env, outs])
     epb = t.elements_per_bay if t.model == "dsm" else 1
     if not k.size:
-        return TrackedSleepers(k, np.zeros((0, 3)), np.zeros((0, 6)), np.zeros(0, dtype=np.int64), 0,
+        return TrackedSleepers(k, np.zeros((0, 3)), np.zeros((0, 8)), np.zeros(0, dtype=np.int64), 0,
                                np.zeros(0, dtype=np.int64), (0, 0), np.zeros(0))
     ug = self_weight.at_sleepers(k)
     sv = supports_at(t, k)
     params = np.stack([sv[key] for key in ("pad_stiffness", "pad_damping", "ballast_stiffness", "ballast_damping",
-                                           "subgrade_stiffness", "subgrade_damping")], axis=1)
+                                           "subgrade_stiffness", "subgrade_damping")]
+                      + [np.zeros(k.size), np.zeros(k.size)], axis=1)
+    rows: dict[int, list[int]] = {}
+    for i, sl in enumerate(k):
+        rows.setdefault(int(sl), []).append(i)
+    stepped = voids.keys
+    for sl, gap, under in t.void_sleepers:
+        if (sl, under) not in stepped and sl in rows:
+            params[rows[sl], 6 + under] = gap
     where = {int(s): i for i, s in enumerate(voids.sleeper)}
     void = np.array([where.get(int(s), -1) for s in k], dtype=np.int64)
     nodes = (int(rng[0] * epb), int((rng[1] - rng[0]) * epb + 1)) if rng else (0, 0)
@@ -406,6 +449,9 @@ class Model:
         Ranges of the window's first bay where it covers a section (empty for the whole line).
     start_track : TrackSystem
         The modelled track at the start, whose static state ``track_static`` is.
+    axle_loads : bool
+        Whether the run follows each envelope sleeper's largest ballast and subgrade force
+        while each axle is the nearest, and their smallest (track-life.md s.7.1).
     """
 
     scenario: Scenario
@@ -429,6 +475,7 @@ class Model:
     tracked: TrackedSleepers = None
     nonuniform: tuple = ()
     start_track: TrackSystem | None = None
+    axle_loads: bool = False
 
     @property
     def n_dof(self) -> int:
@@ -595,8 +642,73 @@ def _static_loads(scenario: Scenario, train: Train, loads) -> tuple[np.ndarray, 
 WINDOW_ENDS = ("held-free", "free-free")
 
 
+@dataclass(frozen=True, eq=False)
+class Settlement:
+    """Permanent settlement under the line's sleepers (track-life.md s.7.3): a gap under each
+    sleeper (``under = "sleeper"``, between it and its ballast) or under its ballast mass
+    (``"ballast"``, between it and the ground), stepped as a void (extensions.md s.2).
+
+    A void that bears in the self-weight state is stepped as a closed spring acting across
+    its gap (linear, so the stepping stays as fast as on the plain track) unless it is in
+    ``unilateral``; :func:`railvti.settle.passage` checks that each such spring stayed in
+    compression and runs again with those that did not made unilateral.
+
+    Attributes
+    ----------
+    sleeper : ndarray of int
+        Line index of each settled sleeper.
+    gap : ndarray
+        m, >= 0.
+    under : {"sleeper", "ballast"}
+    unilateral : frozenset of int
+        Line sleepers stepped as unilateral supports whatever their static state.
+    """
+
+    sleeper: np.ndarray
+    gap: np.ndarray
+    under: str = "sleeper"
+    unilateral: frozenset = frozenset()
+
+    def voids(self, track) -> tuple:
+        """The settlement as ``[[track.voids]]`` items (one per sleeper)."""
+        from .scenario import Void
+
+        ls = track.sleeper_spacing
+        return tuple(Void(position=float(k * ls), gap=float(g), under=self.under) for k, g in zip(self.sleeper, self.gap))
+
+
+class _SettledLevel:
+    """The rail the wheels meet on a settled line: ``u_g0`` of the line as built (the
+    level-rail rule, extensions.md s.2) plus the sag settlement adds, ``u_g`` settled minus
+    ``u_g`` as built (track-life.md s.7.3: settlement is not tamped out)."""
+
+    def __init__(self, built_level, settled: SelfWeight, built: SelfWeight):
+        self._parts = (built_level, settled, built)
+
+    def rail(self, x) -> np.ndarray:
+        level, settled, built = self._parts
+        return level.rail(x) + settled.rail(x) - built.rail(x)
+
+
+def _settled(scenario: Scenario, settlement: Settlement):
+    """``scenario`` with its settlement as voids, its self-weight state (the whole line), the
+    rail the wheels meet, and the voids stepped as unilateral supports."""
+    bare = scenario.track
+    track = bare.replace(voids=bare.voids + settlement.voids(bare))
+    scenario = scenario.replace(track=track)
+    g = scenario.run.gravity
+    self_weight = SelfWeight(track, g, build_track(track))
+    built = SelfWeight(bare, g, build_track(bare))
+    level = built if bare.base is bare else SelfWeight(bare.base, g, build_track(bare.base))
+    code = int(settlement.under == "ballast")
+    linear = closed_voids(track, self_weight) & {(int(k), code) for k in settlement.sleeper}
+    linear -= {(int(k), code) for k in settlement.unilateral}
+    stepped = {(k, u) for k, _, u in track.void_sleepers} - linear
+    return scenario, self_weight, _SettledLevel(level, self_weight, built), stepped
+
+
 def assemble(scenario: Scenario, irregularity_under_wheels: np.ndarray | None = None,
-             moving_forces=None, window_ends: str = "held-free") -> Model:
+             moving_forces=None, window_ends: str = "held-free", settlement: Settlement | None = None) -> Model:
     """Build the :class:`Model` of ``scenario``.
 
     Parameters
@@ -612,9 +724,15 @@ def assemble(scenario: Scenario, irregularity_under_wheels: np.ndarray | None = 
         The moving window's front and rear ends (``railvti.window``): the front held at
         rest (the default and the only stable choice), or free, for studies of the window
         itself (docs/long-runs.md).
+    settlement : Settlement, optional
+        Gaps that settlement has opened under sleepers (track-life.md s.7.3); the run then
+        also follows the loads of :attr:`Model.axle_loads`.
     """
     if window_ends not in WINDOW_ENDS:
         raise ValueError(f"window_ends must be one of {WINDOW_ENDS}, got {window_ends!r}")
+    stepped = None
+    if settlement is not None:
+        scenario, settled_weight, settled_level, stepped = _settled(scenario, settlement)
     r = scenario.run
     train = build_train(scenario)
     lags = train.lags
@@ -645,7 +763,9 @@ def assemble(scenario: Scenario, irregularity_under_wheels: np.ndarray | None = 
         level = self_weight if track.base is track else SelfWeight(
             track.base, r.gravity, build_track(track.base) if window.whole_line else None)
         first_bay = window.first_bay(r.start)
-    voids = _line_voids(track, self_weight)
+        if settlement is not None:
+            self_weight, level = settled_weight, settled_level
+    voids = _line_voids(track, self_weight, stepped)
     void_static = (np.zeros(voids.size, dtype=np.int64), np.zeros(voids.size), np.zeros(voids.size, dtype=np.int64))
     model0 = Model(scenario, train, system, at_end, held, window, self_weight, 0, P0, P0, delta0, np.zeros(0),
                    np.zeros(0), first_bay, None, None, voids, void_static, None, tuple(nonuniform))
@@ -705,7 +825,7 @@ def assemble(scenario: Scenario, irregularity_under_wheels: np.ndarray | None = 
     kh = linear_stiffness(np.maximum(P0, 1.0), scenario.contact.hertz_constant)
     return Model(scenario, train, system, at_end, held, window, self_weight, mode, P0, kh, delta0, yv0, track_static,
                  first_bay, excitation, outputs, voids, void_static, _tracked_sleepers(scenario, self_weight, voids),
-                 tuple(nonuniform), static)
+                 tuple(nonuniform), static, settlement is not None)
 
 
 def _static_start(system: TrackSystem, F: np.ndarray, voids: LineVoids, first_bay: int, held: bool):
@@ -714,13 +834,13 @@ def _static_start(system: TrackSystem, F: np.ndarray, voids: LineVoids, first_ba
     status = np.zeros(voids.size, dtype=np.int64)
     mu = np.zeros(voids.size)
     inside = np.zeros(voids.size, dtype=np.int64)
-    on = VoidSet.on(system, first_bay, exclude_last=held)
+    on = VoidSet.on(system, first_bay, exclude_last=held, only=voids.keys)
     if not on.size:
         status[:] = voids.d_g > voids.gap
         return scipy.linalg.solveh_banded(system.banded(system.K), F, lower=True), (status, mu, inside)
     index = np.searchsorted(voids.sleeper, on.sleeper + first_bay)
     u, _ = void_statics(system, F, on, d_ref=voids.d_g[index])
-    d = voids.d_g[index] + u[on.w] - u[on.b]
+    d = voids.d_g[index] + on.compression(u)
     status[:] = voids.d_g > voids.gap
     status[index] = d > on.gap
     mu[index] = on.stiffness * np.minimum(d, on.gap) - voids.lam_g[index]

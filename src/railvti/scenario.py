@@ -414,11 +414,15 @@ class Void(_Params):
 
     ``position`` (m): the sleeper nearest it (a tie goes to the lower); ``count`` sleepers
     from that one; ``gap`` (m): the ballast spring and damper act only once ``w - b`` exceeds it.
+    ``under = "ballast"`` puts the gap under the ballast mass instead, between it and the
+    ground: the subgrade spring and damper then act only once ``b`` exceeds it (a settled or
+    washed-out formation, track-life.md s.7.3).
     """
 
     position: NonNegative
     count: Annotated[int, Field(ge=1)] = 1
     gap: NonNegative
+    under: Literal["sleeper", "ballast"] = "sleeper"
 
 
 class Bridge(_Params):
@@ -531,13 +535,14 @@ class Track(_Params):
         return int(math.floor(x / self.sleeper_spacing + 0.5 - 1e-9))
 
     @property
-    def void_sleepers(self) -> tuple[tuple[int, float], ...]:
-        """Every voided sleeper as ``(index, gap)``, in order of position."""
+    def void_sleepers(self) -> tuple[tuple[int, float, int], ...]:
+        """Every void as ``(sleeper index, gap, under)``, ``under`` 0 for a gap under the
+        sleeper, 1 under its ballast mass; in order of position (under the sleeper first)."""
         out = []
         for v in self.voids:
             k = self.nearest_sleeper(v.position)
-            out.extend((k + j, v.gap) for j in range(v.count))
-        return tuple(sorted(out))
+            out.extend((k + j, v.gap, int(v.under == "ballast")) for j in range(v.count))
+        return tuple(sorted(out, key=lambda p: (p[0], p[2])))
 
     @property
     def base(self) -> "Track":

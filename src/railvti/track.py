@@ -727,18 +727,22 @@ _SELF_WEIGHT_PIECE = 600.0
 
 @dataclass(frozen=True)
 class VoidSet:
-    """Voided sleepers on a stretch of track (extensions.md s.2), for its statics and stepping.
+    """Voids on a stretch of track (extensions.md s.2), for its statics and stepping: a gap
+    under a sleeper (between it and its ballast mass) or under a ballast mass (between it and
+    the ground, track-life.md s.7.3).
 
     Attributes
     ----------
     sleeper : ndarray of int
-        Index of each voided sleeper on the stretch.
+        Index of each void's sleeper on the stretch.
     gap : ndarray
         m.
     stiffness, damping : ndarray
-        The ballast spring (N/m) and damper (N s/m) under each, which act only through the gap.
+        The spring (N/m) and damper (N s/m) across the gap: the ballast's under a sleeper,
+        the subgrade's under a ballast mass; they act only through the gap.
     w, b : ndarray of int
-        DOF index of the sleeper and its ballast mass.
+        DOF index of the mass above the gap (the sleeper, or the ballast mass) and of the one
+        below it (the ballast mass, or -1: the ground).
     """
 
     sleeper: np.ndarray
@@ -753,28 +757,44 @@ class VoidSet:
         return int(self.sleeper.size)
 
     @staticmethod
-    def on(system: "TrackSystem", first_bay: int | None = None, exclude_last: bool = False) -> "VoidSet":
+    def on(system: "TrackSystem", first_bay: int | None = None, exclude_last: bool = False,
+           only=None) -> "VoidSet":
         """The voids of the line that lie on ``system``, a stretch from the line's bay
         ``first_bay`` (default its own), leaving out the last sleeper's with
-        ``exclude_last`` (a held front end).  ``sleeper`` is then the index on the stretch."""
+        ``exclude_last`` (a held front end), and, given ``only`` (a set of ``(line sleeper,
+        under)``), those not in it.  ``sleeper`` is then the index on the stretch."""
         k0 = system.first_bay if first_bay is None else int(first_bay)
-        pairs = [(k - k0, gap) for k, gap in system.track.void_sleepers]
         n = len(system.sleeper_x) - (1 if exclude_last else 0)
-        pairs = [(j, gap) for j, gap in pairs if 0 <= j < n]
+        pairs = [(k - k0, gap, under) for k, gap, under in system.track.void_sleepers
+                 if 0 <= k - k0 < n and (only is None or (k, under) in only)]
         j = np.array([p[0] for p in pairs], dtype=np.int64)
+        under = np.array([p[2] for p in pairs], dtype=np.int64)
+        sv = system.supports
+
+        def values(sleeper_key, ballast_key):
+            if not j.size:
+                return np.zeros(0)
+            return np.where(under == 1, np.asarray(sv.get(ballast_key, np.zeros(0)))[j],
+                            np.asarray(sv.get(sleeper_key, np.zeros(0)))[j])
+
         return VoidSet(j, np.array([p[1] for p in pairs], dtype=float),
-                       np.asarray(system.supports.get("ballast_stiffness", np.zeros(0)))[j] if j.size else np.zeros(0),
-                       np.asarray(system.supports.get("ballast_damping", np.zeros(0)))[j] if j.size else np.zeros(0),
-                       system.sleeper_dof[j], system.ballast_dof[j])
+                       values("ballast_stiffness", "subgrade_stiffness"), values("ballast_damping", "subgrade_damping"),
+                       np.where(under == 1, system.ballast_dof[j], system.sleeper_dof[j]) if j.size else j,
+                       np.where(under == 1, -1, system.ballast_dof[j]) if j.size else j)
 
     def force(self, d, d_rate=None):
-        """The ballast force under each voided sleeper (N, compression positive) for ``d = w - b``
-        (m, total) and its rate (m/s; 0 in statics): ``max(0, k (d - gap) + c d')`` when
-        ``d > gap``, else 0."""
+        """The spring-damper force across each void (N, compression positive) for ``d = w - b``
+        (m, total; ``b = 0`` for the ground) and its rate (m/s; 0 in statics):
+        ``max(0, k (d - gap) + c d')`` when ``d > gap``, else 0."""
         d = np.asarray(d, dtype=float)
         rate = 0.0 if d_rate is None else np.asarray(d_rate, dtype=float)
         f = self.stiffness * (d - self.gap) + self.damping * rate
         return np.where(d > self.gap, np.maximum(f, 0.0), 0.0)
+
+    def compression(self, u) -> np.ndarray:
+        """``w - b`` of each void in the DOF vector ``u`` (the ground does not move)."""
+        u = np.asarray(u)
+        return u[..., self.w] - np.where(self.b >= 0, u[..., np.maximum(self.b, 0)], 0.0)
 
 
 def void_statics(system: "TrackSystem", F: np.ndarray, voids: VoidSet, d_ref=None, max_iter: int = 50,
@@ -811,10 +831,11 @@ def void_statics(system: "TrackSystem", F: np.ndarray, voids: VoidSet, d_ref=Non
     lam_ref = k * np.minimum(d_ref, gap)
     Nv = np.zeros((system.n_dof, nv))
     Nv[voids.w, np.arange(nv)] = 1.0
-    Nv[voids.b, np.arange(nv)] -= 1.0
+    lower = voids.b >= 0
+    Nv[voids.b[lower], np.arange(nv)[lower]] -= 1.0
     G = sla.cho_solve_banded((factor, True), Nv)
-    Y = G[voids.w] - G[voids.b]               # d_v = d0_v + Y (lam - lam_ref)
-    d0 = d_ref + u0[voids.w] - u0[voids.b]
+    Y = voids.compression(G.T).T               # d_v = d0_v + Y (lam - lam_ref)
+    d0 = d_ref + voids.compression(u0)
     closed = d0 > gap
     for it in range(1, max_iter + 1):
         # open: lam = k d = k (d0 + Y (lam - lam_ref));  closed: lam = k gap
@@ -853,7 +874,7 @@ class SelfWeight:
     def __init__(self, track: Track, gravity: float, whole: TrackSystem | None = None):
         self.track = track
         self.gravity = gravity
-        self._odd = nonuniform_bays(track) + [(k, k) for k, _ in track.void_sleepers]
+        self._odd = nonuniform_bays(track) + [(k, k) for k, _, _ in track.void_sleepers]
         self._whole = None
         if whole is not None:
             self._whole = (0, whole, self._statics(whole))
