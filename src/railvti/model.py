@@ -701,8 +701,12 @@ def _settled(scenario: Scenario, settlement: Settlement):
     built = SelfWeight(bare, g, build_track(bare))
     level = built if bare.base is bare else SelfWeight(bare.base, g, build_track(bare.base))
     code = int(settlement.under == "ballast")
-    linear = closed_voids(track, self_weight) & {(int(k), code) for k in settlement.sleeper}
-    linear -= {(int(k), code) for k in settlement.unilateral}
+    settled = {(int(k), code) for k in settlement.sleeper}
+    linear = closed_voids(track, self_weight) & settled
+    # the neighbours of an open gap bear little in the self-weight state and go into
+    # tension first: stepped unilateral from the start
+    near_open = {(k + d, code) for k, _ in settled - linear for d in (-1, 1)}
+    linear -= {(int(k), code) for k in settlement.unilateral} | near_open
     stepped = {(k, u) for k, _, u in track.void_sleepers} - linear
     return scenario, self_weight, _SettledLevel(level, self_weight, built), stepped
 
