@@ -27,6 +27,7 @@ def test_the_package_namespace_still_gives_the_run_functions():
     import railvti
 
     assert callable(railvti.simulate) and callable(railvti.read_result) and callable(railvti.write_result)
-    assert {"simulate", "read_result", "write_result"} <= set(dir(railvti))
+    assert callable(railvti.settle)
+    assert {"simulate", "read_result", "write_result", "settle"} <= set(dir(railvti))
     with pytest.raises(AttributeError, match="no attribute 'nothing'"):
         railvti.nothing  # noqa: B018

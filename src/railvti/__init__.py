@@ -5,7 +5,8 @@ superposition) and under-floor equipment, running over a ballasted discrete-supp
 track, coupled by Hertzian wheel–rail contact and integrated by Newmark-beta.
 
 The one entry point is :func:`simulate` (a time run); :func:`spectral` gives the
-expected response to a random profile without time stepping.  Scenarios come from
+expected response to a random profile without time stepping, :func:`settle` the track's
+differential settlement under traffic (closed loop).  Scenarios come from
 :func:`load_scenario` or :func:`scenario_from_dict`.
 """
 
@@ -27,19 +28,20 @@ from .scenario import (
 
 from .spectral import spectral  # noqa: E402  (the function; the module stays railvti.spectral in sys.modules)
 
-_LAZY = {"simulate", "read_result", "write_result"}  # railvti.results: xarray, imported when first used
+#: functions whose modules import xarray, imported when first used
+_LAZY = {"simulate": "results", "read_result": "results", "write_result": "results", "settle": "settlement"}
 
 
 def __getattr__(name):
     if name in _LAZY:
-        from . import results
+        import importlib
 
-        return getattr(results, name)
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
     raise AttributeError(f"module 'railvti' has no attribute {name!r}")
 
 
 def __dir__():
-    return sorted(set(globals()) | _LAZY)
+    return sorted(set(globals()) | set(_LAZY))
 
 try:
     __version__ = _version("railvti")
@@ -60,6 +62,7 @@ __all__ = [
     "load_scenario",
     "read_result",
     "scenario_from_dict",
+    "settle",
     "simulate",
     "spectral",
     "write_result",

@@ -410,6 +410,78 @@ def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) 
     click.echo(f"figures: railvti plot {out}; comfort: railvti comfort {out}")
 
 
+@main.command("settle")
+@scenario_argument
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False), callback=_output_path, default=None,
+              help="Result file (NetCDF), written after every iteration; run again with the same file to continue "
+                   "an interrupted run. Default: the scenario's name with .settle.nc.")
+@click.option("--plot", "plot_dir", type=click.Path(file_okay=False), callback=_output_path, default=None,
+              help="Also write the settlement figures into this folder.")
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def settle_cmd(file: str | None, preset: str | None, out: str | None, plot_dir: str | None, quiet: bool) -> None:
+    """Differential settlement under traffic: run the scenario's train again and again over
+    the settling track (its [settlement] table, docs/settlement.md)."""
+    import signal
+
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from .kernel import compiling
+    from .settlement import SettleFileError, settle
+
+    path = _scenario_path(file, preset)
+    scenario = _load(path)
+    if scenario.settlement is None:
+        click.echo(f"error: {path}: settlement: the scenario has no [settlement] table (docs/settlement.md)", err=True)
+        sys.exit(EXIT_INVALID)
+    out = out or (Path(path).stem + ".settle.nc")
+    problem = _writable(out)
+    if problem:
+        click.echo(f"error: cannot write the result file {out} (--output): {problem}", err=True)
+        sys.exit(EXIT_INVALID)
+    law = scenario.settlement
+    done = {"trains": 0, "iterations": 0}
+    previous = {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        with compiling(_compile_notice), Progress(
+                TextColumn("settling"), BarColumn(), TextColumn("{task.completed:,}/{task.total:,} trains"),
+                TextColumn("{task.fields[mgt]}"), TimeElapsedColumn(), disable=quiet, transient=True) as bar:
+            task = bar.add_task("settle", total=law.trains, mgt="0 MGT")
+
+            def progress(trains: int, total: int, mgt: float) -> None:
+                done["trains"] = trains
+                done["iterations"] += 1
+                bar.update(task, completed=trains, mgt=f"{mgt:.4g} MGT")
+
+            ds = settle(scenario, out, progress=progress, message=lambda text: click.echo(text, err=True))
+    except SettleFileError as exc:
+        click.echo(f"error: {exc} (--output)", err=True)
+        sys.exit(EXIT_INVALID)
+    except (KeyboardInterrupt, _Terminated) as exc:
+        sig = signal.SIGINT if isinstance(exc, KeyboardInterrupt) else exc.args[0]
+        what = "interrupted" if sig == signal.SIGINT else f"stopped by {signal.Signals(sig).name}"
+        click.echo(f"{what} after {done['trains']:,} trains: {out} holds every complete iteration; run the same "
+                   f"command again to continue", err=True)
+        sys.exit(128 + int(sig))
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    n = ds.sizes["iteration"]
+    if n:
+        s_max = float(ds["settlement"].values[-1].max())
+        click.echo(f"{n} iterations, {int(ds.trains[-1]):,} trains ({float(ds.tonnage[-1]):.4g} MGT): largest "
+                   f"settlement {1e3 * s_max:.3f} mm, D1 standard deviation "
+                   f"{1e3 * float(ds.longitudinal_level_sd[-1]):.3f} mm")
+    if ds.attrs.get("stopped_at_max_iterations"):
+        click.echo(f"stopped at settlement.max_iterations = {law.max_iterations} before settlement.trains = "
+                   f"{law.trains:,}", err=True)
+    click.echo(f"wrote {out}")
+    if plot_dir:
+        from .plot import plot_settlement
+
+        for p in plot_settlement(ds, plot_dir):
+            click.echo(f"wrote {p}")
+
+
 @main.command()
 @click.argument("result", type=click.Path(exists=True, dir_okay=False))
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False), callback=_output_path, default=None,

@@ -10,7 +10,7 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover
     from .track import Receptance, Resonances
 
-__all__ = ["plot_receptance", "plot_result", "plot_spectral", "plot_carbody_modes", "plot_ensemble", "save_study",
+__all__ = ["plot_receptance", "plot_result", "plot_settlement", "plot_spectral", "plot_carbody_modes", "plot_ensemble", "save_study",
            "ENSEMBLE_FIGURE", "ENSEMBLE_FIGURE_SPECTRAL", "ENSEMBLE_QUANTITIES"]
 
 
@@ -530,6 +530,49 @@ def plot_ensemble(sweep, rows: list[dict], columns: list[str], path: str | Path)
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def hanging_sleepers(ds, threshold: float = 1.0e-5) -> np.ndarray:
+    """Per iteration of a settle result, the sleepers whose static gap exceeds
+    ``threshold`` (m; 0.01 mm by default, below which a sleeper bears)."""
+    return (ds["static_gap"].values > threshold).sum(axis=1)
+
+
+def plot_settlement(ds, out_dir, n_curves: int = 6) -> list[Path]:
+    """The figures of a settle result (track-life.md s.7.4), as PNG files in ``out_dir``:
+    the settlement along the stretch at several tonnages (``settlement.png``); the
+    longitudinal level at the same tonnages and its D1 standard deviation and the number of
+    hanging sleepers against tonnage (``level.png``)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    mgt = ds["tonnage"].values
+    n = mgt.size
+    pick = sorted(set(np.linspace(0, n - 1, min(n, n_curves)).round().astype(int))) if n else []
+    x = ds["line_sleeper_x"].values
+    plt, fig, ax = _figure(figsize=(8, 4))
+    for i in pick:
+        ax[0, 0].plot(x, 1e3 * ds["settlement"].values[i], label=f"{mgt[i]:.3g} MGT")
+    ax[0, 0].set(xlabel="x (m)", ylabel="settlement (mm)", title=ds.attrs.get("title", "settlement"))
+    ax[0, 0].invert_yaxis()
+    ax[0, 0].legend(fontsize=8)
+    written = [out / "settlement.png"]
+    fig.savefig(written[0], dpi=120)
+    plt.close(fig)
+    plt, fig, ax = _figure(3, 1, figsize=(8, 9))
+    xl = ds["level_x"].values
+    for i in pick:
+        ax[0, 0].plot(xl, 1e3 * ds["longitudinal_level"].values[i], label=f"{mgt[i]:.3g} MGT")
+    ax[0, 0].set(xlabel="x (m)", ylabel="longitudinal level (mm, down)")
+    ax[0, 0].invert_yaxis()
+    ax[0, 0].legend(fontsize=8)
+    ax[1, 0].plot(mgt, 1e3 * ds["longitudinal_level_sd"].values, "o-")
+    ax[1, 0].set(xlabel="tonnage (MGT)", ylabel="D1 standard deviation (mm)")
+    ax[2, 0].plot(mgt, hanging_sleepers(ds), "o-")
+    ax[2, 0].set(xlabel="tonnage (MGT)", ylabel="hanging sleepers (static gap > 0.01 mm)")
+    written.append(out / "level.png")
+    fig.savefig(written[1], dpi=120)
+    plt.close(fig)
+    return written
 
 
 def save_study(fig, rows: list[dict], out_dir: str | Path, stem: str, dpi: int = 120) -> tuple[Path, Path]:
