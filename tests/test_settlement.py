@@ -311,3 +311,36 @@ def test_settle_refuses_other_files(tmp_path):
     done = _settle(_write(tmp_path, d, "plain.toml"), tmp_path / "x.nc", timeout=120)
     assert done.returncode == 2 and "no [settlement] table" in done.stderr
     assert railvti.scenario_from_dict(small()).settlement.law == "varandas"
+
+
+def test_slow_train_loads_are_the_static_influence():
+    """At 20 km/h the train-induced ballast force of each axle over a sleeper is the static
+    one: the line's stiffness matrix under the train's static wheel loads with that axle
+    above the sleeper (both sides of preset settle-transition's change of formation).  At
+    160 km/h the track's and the vehicle's dynamics add about 1 %."""
+    import scipy.linalg as sla
+
+    from railvti.presets import preset_path
+    from railvti.track import build_track
+
+    base = railvti.load_scenario(preset_path("settle-transition"))
+    system = build_track(base.track)
+    Kb = system.banded(system.K)
+    lags = np.array(base.wheelset_lags)
+    deviation = {}
+    for speed, dt in ((20.0, 4e-3), (160.0, 5e-4)):
+        sc = base.replace(run=base.run.replace(speed_kmh=speed, time_step=dt))
+        sleepers = S._sleepers(sc)
+        loads, model = S.settlement_loads(sc, sleepers, np.zeros(sleepers.size))
+        worst = 0.0
+        for x in (100.2, 200.4):  # soft, then stiff formation
+            k = int(round(x / sc.track.sleeper_spacing))
+            static = []
+            for a in range(lags.size):
+                u = sla.solveh_banded(Kb, system.point_load(x - (lags - lags[a]), model.static_load), lower=True)
+                static.append(system.supports["ballast_stiffness"][k] * (u[system.sleeper_dof[k]]
+                                                                         - u[system.ballast_dof[k]]))
+            worst = max(worst, float(np.max(np.abs(loads[np.searchsorted(sleepers, k)] / np.array(static) - 1))))
+        deviation[speed] = worst
+    # at 22 mm steps the peak's sampling and what is left of the speed's effect: < 0.2 %
+    assert deviation[20.0] < 2e-3 < 5e-3 < deviation[160.0]

@@ -417,8 +417,11 @@ def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) 
                    "an interrupted run. Default: the scenario's name with .settle.nc.")
 @click.option("--plot", "plot_dir", type=click.Path(file_okay=False), callback=_output_path, default=None,
               help="Also write the settlement figures into this folder.")
+@click.option("--open-loop", is_flag=True,
+              help="Use the first passage's loads in every iteration (no feedback), for comparison.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def settle_cmd(file: str | None, preset: str | None, out: str | None, plot_dir: str | None, quiet: bool) -> None:
+def settle_cmd(file: str | None, preset: str | None, out: str | None, plot_dir: str | None, open_loop: bool,
+               quiet: bool) -> None:
     """Differential settlement under traffic: run the scenario's train again and again over
     the settling track (its [settlement] table, docs/settlement.md)."""
     import signal
@@ -452,7 +455,8 @@ def settle_cmd(file: str | None, preset: str | None, out: str | None, plot_dir: 
                 done["iterations"] += 1
                 bar.update(task, completed=trains, mgt=f"{mgt:.4g} MGT")
 
-            ds = settle(scenario, out, progress=progress, message=lambda text: click.echo(text, err=True))
+            ds = settle(scenario, out, progress=progress, message=lambda text: click.echo(text, err=True),
+                        feedback=not open_loop)
     except SettleFileError as exc:
         click.echo(f"error: {exc} (--output)", err=True)
         sys.exit(EXIT_INVALID)
@@ -900,6 +904,9 @@ EXIT_INTERRUPTED = 130
 @click.option("--spectral", is_flag=True,
               help="Evaluate every case spectrally (expected values, no time stepping): cases/<hash>.spectral.json, "
                    "summary_spectral.csv and .nc.")
+@click.option("--settle", is_flag=True,
+              help="Run every case's settlement loop ([settlement], railvti settle): cases/<hash>.settle.nc and "
+                   ".json, summary_settle.csv and .nc.")
 @click.option("--plot", "plot", is_flag=True,
               help="An [ensemble] sweep: also draw DIR/ensemble_running_mean.png (--spectral: "
                    "ensemble_running_mean_spectral.png), the running mean of the main quantities with its 95 % band "
@@ -910,7 +917,7 @@ EXIT_INTERRUPTED = 130
 @click.option("--dry-run", is_flag=True,
               help="Validate the sweep and print its number of cases and varied keys; run nothing.")
 def sweep(file: str | None, preset: str | None, out_dir: str | None, workers: int | None, scheduler: str | None,
-          retry_failed: bool, spectral: bool, plot: bool, allow_large: bool, dry_run: bool) -> None:
+          retry_failed: bool, spectral: bool, settle: bool, plot: bool, allow_large: bool, dry_run: bool) -> None:
     """Run every case of sweep FILE (or --preset NAME) into DIR (resumable: finished cases are kept)."""
     import time
 
@@ -934,6 +941,11 @@ def sweep(file: str | None, preset: str | None, out_dir: str | None, workers: in
         _track_fail("missing option -o / --output: the sweep's output folder (or --dry-run to only count the cases)")
     if plot and sw.ensemble is None:
         _track_fail(f"{sw.source}: --plot draws an ensemble's running means: the sweep has no [ensemble]")
+    if spectral and settle:
+        _track_fail("--spectral and --settle are two modes: give one of them")
+    if settle and sw.cases and sw.cases[0].scenario.settlement is None:
+        _track_fail(f"{sw.source}: --settle runs each case's [settlement]: the base scenario has none")
+    mode = "spectral" if spectral else "settle" if settle else "time"
 
     client = None
     if scheduler is not None:
@@ -962,7 +974,7 @@ def sweep(file: str | None, preset: str | None, out_dir: str | None, workers: in
 
             with compiling(_compile_notice):
                 result = run_sweep(sw, out_dir, workers=workers, progress=progress, dask_client=client,
-                                   retry_failed=retry_failed, mode="spectral" if spectral else "time")
+                                   retry_failed=retry_failed, mode=mode)
     except SweepInterrupted as exc:
         click.echo(f"interrupted: {exc.finished} of {exc.total} cases finished and kept in {out_dir}; "
                    f"resume with: railvti sweep {again} -o {out_dir}", err=True)
@@ -988,7 +1000,7 @@ def sweep(file: str | None, preset: str | None, out_dir: str | None, workers: in
         click.echo(f"ensemble ({sw.ensemble.count} members of {sw.ensemble.key} per combination): "
                    f"{result.ensemble.csv_path} and {result.ensemble.nc_path}")
     if plot:
-        _sweep_plot(sw, result, out_dir, spectral)
+        _sweep_plot(sw, result, out_dir, mode)
     if result.problem:
         click.echo(f"error: {result.problem}; {result.lost} cases have no result: resume with: "
                    f"railvti sweep {again} -o {out_dir}", err=True)
@@ -1009,11 +1021,11 @@ def _sweep_dry_run(sw, allow_large: bool) -> None:
                    + ("accepted with --allow-large" if allow_large else "running it needs --allow-large"))
 
 
-def _sweep_plot(sw, result, out_dir: str, spectral: bool) -> None:
+def _sweep_plot(sw, result, out_dir: str, mode: str) -> None:
     """Draw an ensemble sweep's running-mean figure into ``out_dir`` (exit 2 if it cannot be written)."""
-    from .plot import ENSEMBLE_FIGURE, ENSEMBLE_FIGURE_SPECTRAL, plot_ensemble
+    from .plot import ENSEMBLE_FIGURE, ENSEMBLE_FIGURE_SETTLE, ENSEMBLE_FIGURE_SPECTRAL, plot_ensemble
 
-    path = Path(out_dir) / (ENSEMBLE_FIGURE_SPECTRAL if spectral else ENSEMBLE_FIGURE)
+    path = Path(out_dir) / {"spectral": ENSEMBLE_FIGURE_SPECTRAL, "settle": ENSEMBLE_FIGURE_SETTLE}.get(mode, ENSEMBLE_FIGURE)
     try:
         plot_ensemble(sw, result.rows, result.columns, path)
     except OSError as exc:
@@ -1022,7 +1034,8 @@ def _sweep_plot(sw, result, out_dir: str, spectral: bool) -> None:
 
 
 SWEEP_TABLE_MAX_ROWS = 30
-_SWEEP_TABLE_FIGURES = (("max_abs_carbody_centre_acceleration", "peak acc m/s^2"),
+_SWEEP_TABLE_FIGURES = (("settlement_max", "max settlement m"), ("longitudinal_level_sd", "D1 sd m"),
+                        ("max_abs_carbody_centre_acceleration", "peak acc m/s^2"),
                         ("carbody_acceleration_rms", "rms acc m/s^2"), ("sperling_wz", "W_z"),
                         ("iso2631_awb", "a_wb m/s^2"), ("carbody_acceleration_awb", "a_wb m/s^2"),
                         ("max_contact_force", "max force N"), ("contact_force_std", "force std N"))

@@ -677,6 +677,10 @@ class Settlement:
         return tuple(Void(position=float(k * ls), gap=float(g), under=self.under) for k, g in zip(self.sleeper, self.gap))
 
 
+#: sleepers either side of an open settlement gap that are stepped unilateral from the start
+NEAR_OPEN = 3
+
+
 class _SettledLevel:
     """The rail the wheels meet on a settled line: ``u_g0`` of the line as built (the
     level-rail rule, extensions.md s.2) plus the sag settlement adds, ``u_g`` settled minus
@@ -703,9 +707,9 @@ def _settled(scenario: Scenario, settlement: Settlement):
     code = int(settlement.under == "ballast")
     settled = {(int(k), code) for k in settlement.sleeper}
     linear = closed_voids(track, self_weight) & settled
-    # the neighbours of an open gap bear little in the self-weight state and go into
-    # tension first: stepped unilateral from the start
-    near_open = {(k + d, code) for k, _ in settled - linear for d in (-1, 1)}
+    # within a few sleepers of an open gap the sleepers bear little in the self-weight state
+    # and go into tension first under the wheels: stepped unilateral from the start
+    near_open = {(k + d, code) for k, _ in settled - linear for d in range(-NEAR_OPEN, NEAR_OPEN + 1)}
     linear -= {(int(k), code) for k in settlement.unilateral} | near_open
     stepped = {(k, u) for k, _, u in track.void_sleepers} - linear
     return scenario, self_weight, _SettledLevel(level, self_weight, built), stepped

@@ -11,7 +11,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .track import Receptance, Resonances
 
 __all__ = ["plot_receptance", "plot_result", "plot_settlement", "plot_spectral", "plot_carbody_modes", "plot_ensemble", "save_study",
-           "ENSEMBLE_FIGURE", "ENSEMBLE_FIGURE_SPECTRAL", "ENSEMBLE_QUANTITIES"]
+           "ENSEMBLE_FIGURE", "ENSEMBLE_FIGURE_SPECTRAL", "ENSEMBLE_FIGURE_SETTLE", "ENSEMBLE_QUANTITIES"]
 
 
 def plot_receptance(at_sleeper: "Receptance", at_midspan: "Receptance", resonances: "Resonances | None",
@@ -454,6 +454,7 @@ def plot_carbody_modes(vehicles, path, title: str = "Car body bending modes", ma
 #: sweep: :data:`ENSEMBLE_FIGURE_SPECTRAL`, so that both modes can share the folder).
 ENSEMBLE_FIGURE = "ensemble_running_mean.png"
 ENSEMBLE_FIGURE_SPECTRAL = "ensemble_running_mean_spectral.png"
+ENSEMBLE_FIGURE_SETTLE = "ensemble_running_mean_settle.png"
 
 #: The summary quantities :func:`plot_ensemble` draws, those the table has (a per-vehicle
 #: quantity: its first vehicle's column), with their axis labels.
@@ -464,6 +465,9 @@ ENSEMBLE_QUANTITIES = (
     ("iso2631_awb", "a$_{wb}$ [m/s$^2$]"),
     ("carbody_acceleration_rms", "car body acc. r.m.s. [m/s$^2$]"),
     ("contact_force_std", "contact force std [N]"),
+    ("settlement_max", "largest settlement [m]"),
+    ("longitudinal_level_sd", "D1 std of the longitudinal level [m]"),
+    ("hanging_sleepers", "hanging sleepers [-]"),
 )
 
 

@@ -17,14 +17,13 @@ again, atomically, after every iteration, with the state to resume from (docs/se
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
+from .results import write_result
 from .scenario import Scenario, settling_range
 
 __all__ = ["settle", "harmonic_sum", "varandas_settlement", "li_selig_strain", "settlement_loads", "SettleFileError",
@@ -216,7 +215,7 @@ def settlement_loads(scenario: Scenario, sleepers: np.ndarray, gaps: np.ndarray,
 
     Voids that bear in the self-weight state are stepped as closed springs across their gap;
     one that then went into tension (where the unilateral law would have opened it) makes
-    the passage run again with it, and its neighbours, unilateral."""
+    the passage run again with it, and two sleepers either side, unilateral."""
     from .integrate import newmark
     from .model import Settlement, assemble
     from .recorder import MemoryRecorder
@@ -236,7 +235,7 @@ def settlement_loads(scenario: Scenario, sleepers: np.ndarray, gaps: np.ndarray,
         tension = [int(k) for k, f in zip(sleepers, stats.min_force[row, column]) if f < 0.0 and int(k) not in stepped]
         if not tension:
             break
-        unilateral |= {k + d for k in tension for d in (-1, 0, 1)}
+        unilateral |= {k + d for k in tension for d in range(-2, 3)}
     else:
         raise RuntimeError(f"settle: springs kept going into tension after {max_runs} passages (sleepers {tension[:5]})")
     static = model.tracked.static_forces(model.voids)[row, 1 + column]
@@ -297,7 +296,8 @@ def _level_x(scenario: Scenario, sleepers: np.ndarray) -> np.ndarray:
     return np.arange(n0, n1 + 1) * h
 
 
-def settle(scenario: Scenario, out: str | Path | None = None, progress=None, message=print) -> xr.Dataset:
+def settle(scenario: Scenario, out: str | Path | None = None, progress=None, message=print,
+           feedback: bool = True) -> xr.Dataset:
     """Run the settlement loop of ``scenario``'s ``[settlement]`` (track-life.md s.7).
 
     Parameters
@@ -311,6 +311,9 @@ def settle(scenario: Scenario, out: str | Path | None = None, progress=None, mes
         ``progress(trains_done, trains, tonnage_mgt)`` after every iteration.
     message : callable
         Where to say that a run resumes or starts afresh.
+    feedback : bool
+        False: the open loop, every iteration with the loads of the first passage (the
+        settled geometry never goes back into the dynamics), for comparison.
 
     Returns
     -------
@@ -321,7 +324,7 @@ def settle(scenario: Scenario, out: str | Path | None = None, progress=None, mes
     if law is None:
         raise ValueError(f"{scenario.name or 'scenario'}: settle needs a [settlement] table")
     sleepers = _sleepers(scenario)
-    digest = scenario_digest(scenario)
+    digest = scenario_digest(scenario) + ("" if feedback else "-open-loop")
     rows, state = [], None
     if out is not None and Path(out).exists():
         rows, state = _resume(Path(out), digest, message)
@@ -332,25 +335,29 @@ def settle(scenario: Scenario, out: str | Path | None = None, progress=None, mes
     mass = train_mass(scenario)
     x_level = _level_x(scenario, sleepers)
     while state.trains < law.trains and len(rows) < law.max_iterations:
-        loads, _ = settlement_loads(scenario, sleepers, state.settlement)
-        loads = loads.reshape(sleepers.size, n_axles)
+        if feedback or not rows:
+            loads, _ = settlement_loads(scenario, sleepers, state.settlement)
+            loads = loads.reshape(sleepers.size, n_axles)
+        else:
+            loads = rows[0]["load"]
         dN = trains_for(state, loads, law, first=not rows)
         state.advance(loads, dN, law)
         gap, level = static_state(scenario, sleepers, state.settlement, x_level)
         rows.append(dict(trains=state.trains, settlement=state.settlement.copy(), load=loads, gap=gap, level=level,
                          sd=d1_standard_deviation(level, x_level[1] - x_level[0])))
-        ds = _dataset(scenario, sleepers, x_level, rows, state, mass, digest)
+        ds = _dataset(scenario, sleepers, x_level, rows, state, mass, digest, feedback)
         if out is not None:
-            _write_atomic(ds, Path(out))
+            write_result(ds, Path(out))
         if progress is not None:
             progress(state.trains, law.trains, state.trains * mass / MGT)
-    ds = _dataset(scenario, sleepers, x_level, rows, state, mass, digest)
+    ds = _dataset(scenario, sleepers, x_level, rows, state, mass, digest, feedback)
     if out is not None and not Path(out).exists():
-        _write_atomic(ds, Path(out))
+        write_result(ds, Path(out))
     return ds
 
 
-def _dataset(scenario, sleepers, x_level, rows, state: State, mass: float, digest: str) -> xr.Dataset:
+def _dataset(scenario, sleepers, x_level, rows, state: State, mass: float, digest: str,
+             feedback: bool = True) -> xr.Dataset:
     law = scenario.settlement
     it = np.arange(1, len(rows) + 1)
     trains = np.array([r["trains"] for r in rows], dtype=np.int64)
@@ -388,20 +395,9 @@ def _dataset(scenario, sleepers, x_level, rows, state: State, mass: float, diges
                     max_iterations=int(law.max_iterations), stopped_at_max_iterations=int(
                         state.trains < law.trains and len(rows) >= law.max_iterations),
                     scenario=scenario.to_toml(), scenario_sha256=digest, train_mass=mass, Conventions="CF-1.8",
+                    loop="closed" if feedback else "open (the first passage's loads throughout)",
                     source="railvti settle")
     return ds
-
-
-def _write_atomic(ds: xr.Dataset, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    os.close(fd)
-    try:
-        ds.to_netcdf(tmp, engine="h5netcdf")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def _resume(path: Path, digest: str, message) -> tuple[list, State | None]:

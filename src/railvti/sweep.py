@@ -762,13 +762,35 @@ def spectral_figures(values: dict, scenario: Scenario) -> dict[str, Any]:
     return out
 
 
-MODES = ("time", "spectral")
+MODES = ("time", "spectral", "settle")
+
+#: The summary columns of a settle case (:func:`settle_figures`), after its last iteration.
+SETTLE_KEYS = ("settle_trains", "settle_tonnage", "settle_iterations", "settlement_max", "settlement_mean",
+               "settlement_range", "longitudinal_level_sd", "hanging_sleepers")
+
+
+def settle_figures(ds) -> dict[str, Any]:
+    """The summary columns of one settle result (:data:`SETTLE_KEYS`): its trains, tonnage
+    (MGT) and iterations; the largest, mean and max-minus-min settlement (m), the D1
+    standard deviation of the longitudinal level (m) and the hanging sleepers, all after
+    the last iteration."""
+    from .plot import hanging_sleepers
+
+    n = ds.sizes["iteration"]
+    if not n:
+        return {}
+    last = ds["settlement"].values[-1]
+    return dict(settle_trains=int(ds["trains"].values[-1]), settle_tonnage=float(ds["tonnage"].values[-1]),
+                settle_iterations=int(n), settlement_max=float(last.max()), settlement_mean=float(last.mean()),
+                settlement_range=float(np.ptp(last)), longitudinal_level_sd=float(ds["longitudinal_level_sd"][-1]),
+                hanging_sleepers=int(hanging_sleepers(ds)[-1]))
 
 
 def run_case(scenario: Scenario, mode: str = "time"):
     """Run one case (in a worker): ``(dataset or None, status, error text, figures, seconds)``.
 
-    ``mode`` "time" runs :func:`railvti.simulate`, "spectral" :func:`railvti.spectral.spectral`.
+    ``mode`` "time" runs :func:`railvti.simulate`, "spectral" :func:`railvti.spectral.spectral`,
+    "settle" :func:`railvti.settle` (the case's ``[settlement]``).
     Any exception of the run (e.g. :class:`railvti.integrate.RunawayError`) is caught and
     returned as status ``"failed"`` with ``"ExceptionType: message"``; the result is then None.
     """
@@ -781,6 +803,13 @@ def run_case(scenario: Scenario, mode: str = "time"):
 
             ds = None
             figures = spectral_figures(expected_values(spectral_response(scenario)), scenario)
+        elif mode == "settle":
+            from .settlement import settle
+
+            if scenario.settlement is None:
+                raise ValueError("the case has no [settlement] table: a settle sweep needs one in its base scenario")
+            ds = settle(scenario, message=lambda text: None)
+            figures = settle_figures(ds)
         else:
             ds = simulate(scenario)
             figures = case_figures(ds, scenario)
@@ -822,7 +851,7 @@ def _read_record(out_dir: Path, h: str, mode: str = "time") -> dict | None:
         return None
     if not isinstance(record, dict) or record.get("status") not in ("ok", "failed"):
         return None
-    if record["status"] == "ok" and mode == "time" and not nc.is_file():
+    if record["status"] == "ok" and mode != "spectral" and not nc.is_file():
         return None
     return record
 
@@ -862,7 +891,8 @@ def summary_columns(sweep: Sweep, records: dict[str, dict], mode: str = "time") 
         return (int(idx.rstrip("]")) if idx else -1)
 
     figures: list[str] = []
-    for base in (SPECTRAL_KEYS if mode == "spectral" else (*SUMMARY_KEYS, *COMFORT_KEYS)):
+    keys = {"spectral": SPECTRAL_KEYS, "settle": SETTLE_KEYS}.get(mode, (*SUMMARY_KEYS, *COMFORT_KEYS))
+    for base in keys:
         figures += sorted((n for n in present if n == base or n.startswith(base + "[")), key=sort_key)
     extra = sorted(present - set(figures))
     return [*sweep.keys, *figures, *extra, "status", "error", "case"]
@@ -1177,7 +1207,7 @@ class _Plan:
     ----------
     out_dir : pathlib.Path
         The output folder (``cases/<hash>.*`` and the summary files).
-    mode : {"time", "spectral"}
+    mode : {"time", "spectral", "settle"}
         How the cases run (which records and files are theirs).
     cases : sequence of Case
         The sweep's cases (:attr:`Sweep.cases`).
@@ -1423,7 +1453,7 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, executor: cf.Executor | None = 
         back to this process, which writes every file (workers need no shared disk).
     retry_failed : bool
         Run again the cases whose record says "failed" (default: a failed record is final).
-    mode : {"time", "spectral"}
+    mode : {"time", "spectral", "settle"}
         Run each case in time (:func:`railvti.simulate`) or evaluate it spectrally
         (:func:`railvti.spectral.spectral`: expected values, milliseconds a case); spectral
         cases are records ``cases/<hash>.spectral.json`` (their figures; no result file:

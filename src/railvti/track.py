@@ -836,13 +836,17 @@ def void_statics(system: "TrackSystem", F: np.ndarray, voids: VoidSet, d_ref=Non
     G = sla.cho_solve_banded((factor, True), Nv)
     Y = voids.compression(G.T).T               # d_v = d0_v + Y (lam - lam_ref)
     d0 = d_ref + voids.compression(u0)
-    closed = d0 > gap
+    # start from every void bearing (a settled track's are nearly all closed): the first
+    # solve is then of the voids that open alone
+    closed = np.ones(nv, dtype=bool)
     for it in range(1, max_iter + 1):
-        # open: lam = k d = k (d0 + Y (lam - lam_ref));  closed: lam = k gap
-        A = np.eye(nv)
-        rhs = np.where(closed, k * gap, k * (d0 - Y @ lam_ref))
-        A[~closed] -= k[~closed, None] * Y[~closed]
-        lam = np.linalg.solve(A, rhs)
+        # closed: lam = k gap;  open: lam = k d = k (d0 + Y (lam - lam_ref)), solved for the
+        # open ones alone (most voids of a settled track bear)
+        lam = k * gap
+        o = ~closed
+        if o.any():
+            A = np.eye(int(o.sum())) - k[o, None] * Y[np.ix_(o, o)]
+            lam[o] = np.linalg.solve(A, k[o] * (d0[o] + Y[np.ix_(o, closed)] @ lam[closed] - Y[o] @ lam_ref))
         d = d0 + Y @ (lam - lam_ref)
         now = d > gap
         if np.array_equal(now, closed):
