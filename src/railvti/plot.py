@@ -536,17 +536,13 @@ def plot_ensemble(sweep, rows: list[dict], columns: list[str], path: str | Path)
     return path
 
 
-def hanging_sleepers(ds, threshold: float = 1.0e-5) -> np.ndarray:
-    """Per iteration of a settle result, the sleepers whose static gap exceeds
-    ``threshold`` (m; 0.01 mm by default, below which a sleeper bears)."""
-    return (ds["static_gap"].values > threshold).sum(axis=1)
-
-
 def plot_settlement(ds, out_dir, n_curves: int = 6) -> list[Path]:
     """The figures of a settle result (track-life.md s.7.4), as PNG files in ``out_dir``:
     the settlement along the stretch at several tonnages (``settlement.png``); the
     longitudinal level at the same tonnages and its D1 standard deviation and the number of
     hanging sleepers against tonnage (``level.png``)."""
+    from .settlement import hanging_sleepers
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     mgt = ds["tonnage"].values

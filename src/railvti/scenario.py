@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import copy
 import difflib
+import hashlib
+import json
 import math
 import re
 import tomllib
@@ -1854,6 +1856,39 @@ def scenario_from_dict(data: dict, source: str = "<dict>", base_dir: str | Path 
     for msg in _warnings(scenario):
         warnings.warn(f"{source}: {msg}", ScenarioWarning, stacklevel=2)
     return scenario
+
+
+def scenario_hash(scenario: Scenario) -> str:
+    """A sweep case's key and a settle result's: first 16 hex digits of SHA-256 of the scenario's canonical JSON.
+
+    The JSON is :meth:`Scenario.to_dict` (defaults filled in) with sorted keys and compact
+    separators; floats are written by ``repr``, so equal scenarios have equal hashes on
+    every machine.  The railvti version is not part of it.  A scenario that reads files (a
+    measured profile, imported car body modes, a supports file) adds each file's SHA-256,
+    so that a case whose file changed runs again instead of being reused.
+    """
+    data = scenario.to_dict()
+    files = _input_files(scenario)
+    if files:
+        data["input_file_sha256"] = {f: _file_digest(f) for f in files}
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def _input_files(scenario: Scenario) -> list[str]:
+    """The files a scenario reads: measured profiles, imported mode shapes, a supports file."""
+    files = [irr.file for irr in scenario.irregularity if getattr(irr, "kind", None) == "profile"]
+    files += [v.carbody_modes.file for v in scenario.vehicles if v.carbody_modes is not None]
+    if scenario.track.supports_file:
+        files.append(scenario.track.supports_file)
+    return sorted(set(files))
+
+
+def _file_digest(path: str) -> str:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:  # validation reports a missing file; the hash only needs to differ
+        return "unreadable"
 
 
 def load_scenario(path: str | Path) -> Scenario:

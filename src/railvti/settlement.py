@@ -26,7 +26,7 @@ import xarray as xr
 from .results import write_result
 from .scenario import Scenario, settling_range
 
-__all__ = ["settle", "harmonic_sum", "varandas_settlement", "li_selig_strain", "settlement_loads", "SettleFileError",
+__all__ = ["settle", "hanging_sleepers", "harmonic_sum", "varandas_settlement", "li_selig_strain", "settlement_loads", "SettleFileError",
            "d1_standard_deviation", "train_mass"]
 
 #: terms of ``n^(-beta)`` summed directly before Euler-Maclaurin takes over
@@ -262,6 +262,12 @@ def static_state(scenario: Scenario, sleepers: np.ndarray, gaps: np.ndarray, x: 
     return np.maximum(gaps - d, 0.0), settled.rail(x) - built.rail(x)
 
 
+def hanging_sleepers(ds, threshold: float = 1.0e-5) -> np.ndarray:
+    """Per iteration of a settle result, the sleepers whose static gap exceeds
+    ``threshold`` (m; 0.01 mm by default, below which a sleeper bears)."""
+    return (ds["static_gap"].values > threshold).sum(axis=1)
+
+
 def d1_standard_deviation(level: np.ndarray, spacing: float, band=(3.0, 25.0)) -> float:
     """The standard deviation (m) of ``level`` (evenly spaced by ``spacing``, m) in the
     wavelength band (m; EN 13848's D1, 3-25 m) by a zero-phase FFT band-pass of the record
@@ -278,9 +284,9 @@ def d1_standard_deviation(level: np.ndarray, spacing: float, band=(3.0, 25.0)) -
 
 def scenario_digest(scenario: Scenario) -> str:
     """SHA-256 of the scenario (its settlement table included) and its input files."""
-    from .sweep import case_hash
+    from .scenario import scenario_hash
 
-    return case_hash(scenario)
+    return scenario_hash(scenario)
 
 
 def _sleepers(scenario: Scenario) -> np.ndarray:

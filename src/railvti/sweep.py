@@ -39,7 +39,6 @@ import copy
 import dataclasses
 import csv
 import difflib
-import hashlib
 import io
 import itertools
 import json
@@ -66,6 +65,7 @@ from .scenario import (
     load_scenario,
     read_toml,
     scenario_from_dict,
+    scenario_hash,
     set_key,
 )
 
@@ -136,38 +136,8 @@ class SweepInterrupted(KeyboardInterrupt):
 
 # --------------------------------------------------------------------------- sweep definition
 
-
-def case_hash(scenario: Scenario) -> str:
-    """The case key: first 16 hex digits of SHA-256 of the scenario's canonical JSON.
-
-    The JSON is :meth:`Scenario.to_dict` (defaults filled in) with sorted keys and compact
-    separators; floats are written by ``repr``, so equal scenarios have equal hashes on
-    every machine.  The railvti version is not part of it.  A scenario that reads files (a
-    measured profile, imported car body modes, a supports file) adds each file's SHA-256,
-    so that a case whose file changed runs again instead of being reused.
-    """
-    data = scenario.to_dict()
-    files = _input_files(scenario)
-    if files:
-        data["input_file_sha256"] = {f: _file_digest(f) for f in files}
-    text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
-
-
-def _input_files(scenario: Scenario) -> list[str]:
-    """The files a scenario reads: measured profiles, imported mode shapes, a supports file."""
-    files = [irr.file for irr in scenario.irregularity if getattr(irr, "kind", None) == "profile"]
-    files += [v.carbody_modes.file for v in scenario.vehicles if v.carbody_modes is not None]
-    if scenario.track.supports_file:
-        files.append(scenario.track.supports_file)
-    return sorted(set(files))
-
-
-def _file_digest(path: str) -> str:
-    try:
-        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    except OSError:  # validation reports a missing file; the hash only needs to differ
-        return "unreadable"
+#: The case key (:func:`railvti.scenario.scenario_hash`).
+case_hash = scenario_hash
 
 
 @dataclasses.dataclass(frozen=True)
@@ -774,7 +744,7 @@ def settle_figures(ds) -> dict[str, Any]:
     (MGT) and iterations; the largest, mean and max-minus-min settlement (m), the D1
     standard deviation of the longitudinal level (m) and the hanging sleepers, all after
     the last iteration."""
-    from .plot import hanging_sleepers
+    from .settlement import hanging_sleepers
 
     n = ds.sizes["iteration"]
     if not n:
