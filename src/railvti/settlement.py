@@ -21,9 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import xarray as xr
 
-from .results import write_result
 from .scenario import Scenario, settling_range
 
 __all__ = ["settle", "hanging_sleepers", "harmonic_sum", "varandas_settlement", "li_selig_strain", "settlement_loads", "SettleFileError",
@@ -270,13 +268,19 @@ def hanging_sleepers(ds, threshold: float = 1.0e-5) -> np.ndarray:
 
 def d1_standard_deviation(level: np.ndarray, spacing: float, band=(3.0, 25.0)) -> float:
     """The standard deviation (m) of ``level`` (evenly spaced by ``spacing``, m) in the
-    wavelength band (m; EN 13848's D1, 3-25 m) by a zero-phase FFT band-pass of the record
-    less its mean."""
+    wavelength band (m; EN 13848's D1, 3-25 m): a zero-phase FFT band-pass of the record
+    less its mean, its standard deviation taken over the record less the band's longest
+    wavelength at each end (where the filter's end effects, and on a settle result the step
+    to the track that does not settle, lie), or over the whole of a record too short for that."""
     y = np.asarray(level, dtype=float) - np.mean(level)
     f = np.fft.rfftfreq(y.size, spacing)
     Y = np.fft.rfft(y)
     Y[(f < 1.0 / band[1]) | (f > 1.0 / band[0])] = 0.0
-    return float(np.std(np.fft.irfft(Y, y.size)))
+    filtered = np.fft.irfft(Y, y.size)
+    trim = int(round(band[1] / spacing))
+    if y.size > 2 * trim + int(round(band[1] / spacing)):
+        filtered = filtered[trim:-trim]
+    return float(np.std(filtered))
 
 
 # --------------------------------------------------------------------------- the loop
@@ -303,7 +307,7 @@ def _level_x(scenario: Scenario, sleepers: np.ndarray) -> np.ndarray:
 
 
 def settle(scenario: Scenario, out: str | Path | None = None, progress=None, message=print,
-           feedback: bool = True) -> xr.Dataset:
+           feedback: bool = True):
     """Run the settlement loop of ``scenario``'s ``[settlement]`` (track-life.md s.7).
 
     Parameters
@@ -326,6 +330,8 @@ def settle(scenario: Scenario, out: str | Path | None = None, progress=None, mes
     xarray.Dataset
         The variables of track-life.md s.7.4 (docs/settlement.md).
     """
+    from .results import write_result
+
     law = scenario.settlement
     if law is None:
         raise ValueError(f"{scenario.name or 'scenario'}: settle needs a [settlement] table")
@@ -362,8 +368,9 @@ def settle(scenario: Scenario, out: str | Path | None = None, progress=None, mes
     return ds
 
 
-def _dataset(scenario, sleepers, x_level, rows, state: State, mass: float, digest: str,
-             feedback: bool = True) -> xr.Dataset:
+def _dataset(scenario, sleepers, x_level, rows, state: State, mass: float, digest: str, feedback: bool = True):
+    import xarray as xr
+
     law = scenario.settlement
     it = np.arange(1, len(rows) + 1)
     trains = np.array([r["trains"] for r in rows], dtype=np.int64)
@@ -385,7 +392,8 @@ def _dataset(scenario, sleepers, x_level, rows, state: State, mass: float, diges
                                                            "geometry, down positive"}),
         "longitudinal_level_sd": (("iteration",), np.array([r["sd"] for r in rows]),
                                   {"units": "m", "long_name": "standard deviation of the longitudinal level, "
-                                                              "3-25 m wavelengths (EN 13848 D1)"}),
+                                                              "3-25 m wavelengths (EN 13848 D1), the stretch less 25 m "
+                                                              "at each end"}),
         "state_history_load": (("line_sleeper", "history"), state.history_load,
                                {"units": "N", "long_name": "load levels of each sleeper's earlier cycles (resume)"}),
         "state_history_count": (("line_sleeper", "history"), state.history_count,
@@ -409,6 +417,8 @@ def _dataset(scenario, sleepers, x_level, rows, state: State, mass: float, diges
 def _resume(path: Path, digest: str, message) -> tuple[list, State | None]:
     """The iterations and state an earlier run of this scenario left in ``path``; none (and
     a message) if it was another scenario's."""
+    import xarray as xr
+
     try:
         with xr.open_dataset(path, engine="h5netcdf") as ds:
             ds = ds.load()
