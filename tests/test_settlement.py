@@ -349,8 +349,8 @@ def test_slow_train_loads_are_the_static_influence():
 def test_d1_band_of_harmonics():
     """A harmonic inside 3-25 m keeps its r.m.s. ``A / sqrt(2)``; those outside are removed
     (each a whole number of periods over the 300 m record, so the FFT band-pass is exact)."""
-    dx = 0.3
-    x = np.arange(1000) * dx
+    dx = 0.25
+    x = np.arange(1200) * dx  # 300 m; 250 m kept, whole periods of every harmonic
     inside, longer, shorter = (np.cos(2 * np.pi * x / L) for L in (10.0, 60.0, 2.0))
     assert S.d1_standard_deviation(2e-3 * inside, dx) == pytest.approx(2e-3 / np.sqrt(2), rel=1e-9)
     assert S.d1_standard_deviation(1e-3 * longer + 1e-3 * shorter, dx) < 1e-15
