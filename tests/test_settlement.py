@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import math
 import os
@@ -356,3 +357,25 @@ def test_d1_band_of_harmonics():
     assert S.d1_standard_deviation(1e-3 * longer + 1e-3 * shorter, dx) < 1e-15
     mixed = 2e-3 * inside + 1e-3 * longer + 5e-4 * np.cos(2 * np.pi * x / 5.0 + 1.0)
     assert S.d1_standard_deviation(mixed, dx) == pytest.approx(np.sqrt(2e-6 + 1.25e-7), rel=1e-9)
+
+
+def test_settle_sweep_from_the_command_line(tmp_path):
+    d = small()
+    d["settlement"]["max_iterations"] = 2
+    base = _write(tmp_path, d, "base.toml")
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(tomli_w.dumps({"name": "two speeds", "base": base.name,
+                                    "vary": [{"key": "run.speed_kmh", "values": [120.0, 160.0]}]}))
+    done = subprocess.run([sys.executable, "-m", "railvti.cli", "sweep", str(sweep), "--settle", "-o",
+                           str(tmp_path / "out"), "--workers", "1"], capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr
+    with open(tmp_path / "out" / "summary_settle.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    for r in rows:
+        ds = xr.load_dataset(tmp_path / "out" / "cases" / f"{r['case']}.settle.nc", engine="h5netcdf")
+        assert float(r["settlement_max"]) == float(ds.settlement.values[-1].max())
+        assert int(r["settle_iterations"]) == 2 and int(r["settle_trains"]) == int(ds.trains[-1])
+    both = subprocess.run([sys.executable, "-m", "railvti.cli", "sweep", str(sweep), "--settle", "--spectral", "-o",
+                           str(tmp_path / "o2")], capture_output=True, text=True, timeout=120)
+    assert both.returncode == 2 and "two modes" in both.stderr
