@@ -186,15 +186,18 @@ def test_adaptive_step_and_stop(uniform):
         S.d1_standard_deviation(level, float(np.diff(ds.level_x.values[:2])[0])))
 
 
-def test_loads_equal_a_plain_run_with_voids(uniform):
-    """Iteration 2's loads: a passage with voids of gap ``s_k`` (those that bear stepped as
-    closed springs) against the same track with ``[[track.voids]]``, all unilateral."""
+@pytest.mark.parametrize("iteration", [2, 3])
+def test_loads_equal_a_plain_run_with_voids(uniform, iteration):
+    """Iteration 2's (and 3's) loads: a passage with voids of gap ``s_k`` (those that bear
+    stepped as closed springs) against the same track with ``[[track.voids]]``, all
+    unilateral.  After iteration 2 gaps are open at the stretch's ends, so both kinds of
+    void are in play."""
     sc, ds = uniform
     sleepers = ds.line_sleeper.values
-    s1 = ds.settlement.values[1]  # gaps open at the stretch's ends: both kinds of void in play
+    s1 = ds.settlement.values[iteration - 2]
     loads, model = S.settlement_loads(sc, sleepers, s1)
-    assert 0 < model.voids.size < sleepers.size
-    assert np.allclose(ds.settlement_load.values[2], loads, rtol=1e-12)  # the loop used these
+    assert 0 < model.voids.size < sleepers.size or iteration == 2
+    assert np.allclose(ds.settlement_load.values[iteration - 1], loads, rtol=1e-12)  # the loop used these
     d = small()
     d.pop("settlement")
     ls = sc.track.sleeper_spacing
