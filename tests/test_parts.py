@@ -105,14 +105,15 @@ def test_the_readme_scenario_from_parts_runs_and_check_says_where_values_came_fr
     f.write_text(src)
     r = CliRunner().invoke(main, ["check", str(f)])
     assert r.exit_code == 0, r.output
-    assert "library part 'ave-s103'" in r.output and "from the file: modal_damping (overriding modal_damping)" in r.output
-    assert "library part 'zhai-ballasted'" in r.output and "source: Zhai, Wang & Lin (2004)" in r.output
+    assert "library part 'ave-s103'" in r.output and "library part 'zhai-soft'" in r.output
+    assert "from the file: length" in r.output and "source: Zhai, Wang & Lin (2004)" in r.output
+    assert "run.time_step = 0.0005" in r.output  # the defaults it takes (tests/test_defaults.py)
     out = tmp_path / "coach.nc"
     r = CliRunner().invoke(main, ["run", str(f), "-o", str(out)])
     assert r.exit_code == 0, r.output
     ds = railvti.read_result(out)
     assert ds.sizes["time"] > 5000 and "sperling_wz" in ds  # long enough for the comfort indices
-    assert tomllib.loads(ds.attrs["scenario"])["vehicles"][0]["modal_damping"] == 0.015
+    assert tomllib.loads(ds.attrs["scenario"])["contact"] == {"model": "hertz", "wheel_radius": 0.46, "tread": "conical"}
 
 
 def test_presets_lists_the_parts_with_their_sources():

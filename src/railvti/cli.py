@@ -80,6 +80,14 @@ def _time_step_origin(path: str) -> list[str]:
     return time_step_origin(_raw(path))
 
 
+def _default_origins(path: str) -> list[str]:
+    """The defaults the scenario file takes (docs/scenario.md, "Defaults"), headed; empty if none."""
+    from .scenario import default_origins
+
+    lines = default_origins(_raw(path), Path(path).parent)
+    return ["defaults (docs/scenario.md; railvti check --explicit writes them out):"] + lines if lines else []
+
+
 def _load(path: str) -> Scenario:
     """Load a scenario or exit 2 with the validation message (no traceback)."""
     with warnings.catch_warnings(record=True) as caught:
@@ -155,16 +163,23 @@ def presets() -> None:
 
 @main.command()
 @scenario_argument
-def check(file: str | None, preset: str | None) -> None:
+@click.option("--explicit", is_flag=True,
+              help="Print the scenario as TOML with every default filled in (a file to keep) instead of the summary.")
+def check(file: str | None, preset: str | None, explicit: bool) -> None:
     """Validate a scenario FILE and print a summary (exit 0 valid, 2 invalid)."""
     file = _scenario_path(file, preset)
     scenario = _load(file)
+    if explicit:
+        from .scenario import explicit_toml
+
+        click.echo(explicit_toml(scenario, file), nl=False)
+        return
     from .budget import estimate
 
     est = estimate(scenario, in_memory=False)
     origins = _part_origins(file)
     for line in scenario_lines(scenario) + (["values from the library:"] + origins if origins else []) + \
-            _time_step_origin(file) + _estimate_lines(est):
+            _default_origins(file) + _time_step_origin(file) + _estimate_lines(est):
         click.echo(line)
     _refuse(file, scenario, est)
     click.echo(f"{file}: valid")
@@ -358,7 +373,7 @@ def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) 
         sys.exit(EXIT_INVALID)
     _clear_parts(out)
     est = estimate(scenario, in_memory=False)
-    for line in _time_step_origin(path) + _estimate_lines(est):
+    for line in _default_origins(path) + _time_step_origin(path) + _estimate_lines(est):
         click.echo(line)
     _refuse(path, scenario, est, out)
     r = scenario.run

@@ -1667,34 +1667,17 @@ def comfort_time_step(s: Scenario) -> float:
     irregularity (a PSD's ``wavelength_min``, a harmonic's wavelength, a dip's, joint's or
     wheel flat's length, twice a measured profile's spacing) and at most one rail element a
     step, at the run's highest speed (long-runs.md, "How short can the five-minute run be?")."""
-    r, t = s.run, s.track
-    v = r.speed_ms
-    if r.acceleration > 0:
-        v = math.sqrt(v * v + 2.0 * r.acceleration * (r.end - r.start))
-    limit = 1.0 / (6.0 * COMFORT_BAND_TOP)
-    lengths = [f.length for veh in s.vehicles for f in veh.wheel_flats]
-    for irr in s.irregularity:
-        if irr.kind == "psd":
-            lengths.append(irr.wavelength_min)
-        elif irr.kind == "harmonic":
-            lengths.append(irr.wavelength)
-        elif irr.kind in ("cosine_dip", "dipped_joint"):
-            lengths.append(irr.length)
-        else:
-            from .irregularity import ProfileError, read_profile_csv
+    from .defaults import round_step, run_speed_top, shortest_lengths
 
-            try:
-                x = sorted(float(xi) for xi in read_profile_csv(irr.file)[0])
-            except ProfileError:
-                continue  # reported by the profile's own check
-            if len(x) > 1:
-                lengths.append(2.0 * min(b - a for a, b in zip(x, x[1:])))
+    t = s.track
+    v = run_speed_top(s)
+    limit = 1.0 / (6.0 * COMFORT_BAND_TOP)
+    lengths = [length for _, length in shortest_lengths(s)]
     if lengths:
         limit = min(limit, min(lengths) / (5.0 * v))
     if t.model == "dsm":
         limit = min(limit, t.sleeper_spacing / t.elements_per_bay / v)
-    k = math.floor(math.log10(limit))
-    return max(m * 10.0**k for m in (1.0, 2.0, 5.0) if m * 10.0**k <= limit * (1 + 1e-12))
+    return round_step(limit)
 
 
 def time_step_origin(data: dict) -> list[str]:
@@ -1711,6 +1694,46 @@ def time_step_origin(data: dict) -> list[str]:
         return []
     return [f"  run.time_step {name!r}: {dt:g} s (the car body's comfort band to {COMFORT_BAND_TOP:g} Hz; it does "
             "not resolve the contact force's peaks or the track above the band: docs/long-runs.md)"]
+
+
+def _filled(data: dict, source: str) -> tuple[dict, list[tuple[str, Any, str]]]:
+    """Scenario data (parts expanded) with the defaults of :mod:`railvti.defaults` filled in,
+    and the defaults used; a ScenarioError where a default cannot be decided."""
+    from .defaults import fill_defaults
+
+    data, notes, problems = fill_defaults(data, lambda d: _validated(d, source))
+    if problems:
+        raise ScenarioError(source, problems)
+    return data, notes
+
+
+def _with_defaults(data: dict, source: str) -> dict:
+    """Scenario data with every default filled in (docs/scenario.md, "Defaults")."""
+    return _filled(data, source)[0]
+
+
+def default_origins(data: dict, base_dir: str | Path | None = None) -> list[str]:
+    """The defaults a scenario (its data as read from TOML) takes, a line each as
+    ``key = value  # why`` (the TOML that ``railvti check --explicit`` writes holds the
+    same values); empty when it gives every key, or is not valid."""
+    import tomli_w
+
+    try:
+        data, problems = expand_parts(data)
+        if problems:
+            return []
+        data = _resolve_files(data, Path(base_dir) if base_dir is not None else Path.cwd())
+        notes = _filled(data, "<defaults>")[1]
+    except ScenarioError:
+        return []
+    return [f"  {key} = {tomli_w.dumps({'v': value})[4:].strip()}  # {why}" for key, value, why in notes]
+
+
+def explicit_toml(scenario: Scenario, source: str = "") -> str:
+    """The scenario as TOML with every default filled in, a file a user can keep: it
+    validates to the same scenario (``railvti check --explicit``)."""
+    head = f"# {source}: every default filled in (railvti check --explicit)\n" if source else ""
+    return head + scenario.to_toml()
 
 
 def scenario_from_dict(data: dict, source: str = "<dict>", base_dir: str | Path | None = None) -> Scenario:
@@ -1736,6 +1759,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>", base_dir: str | Path 
     if problems:
         raise ScenarioError(source, problems)
     data = _resolve_files(data, Path(base_dir) if base_dir is not None else Path.cwd())
+    data = _with_defaults(data, source)
     scenario = _validated(data, source)
     if named_time_step(data):
         data = copy.deepcopy(data)
