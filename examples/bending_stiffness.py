@@ -1,4 +1,5 @@
 """Seed 001, Fig. 3: peak car body centre acceleration against car body bending stiffness.
+=======================================================================================
 
 Runs the built-in sweeps ``paper-stiffness`` (0.5, 1, 5, 10 x E_v I_v),
 ``paper-stiffness-fine`` (0.25-20 x, 41 values on a log scale, on irregularity seeds

@@ -1,10 +1,11 @@
 """Bridge crossing: deck acceleration and dynamic amplification against speed, one coach and a train of four.
+==========================================================================================================
 
 Runs preset ``bridge-crossing`` (the example coach with its flexible car body over a 25.2 m
 simply supported deck, German low profile) at 100-400 km/h with one coach and with four
 coupled 25 m apart, and the same runs without the deck, and writes into the output folder:
 
-- ``bridge_crossing.png``: (a) the largest |deck acceleration| at midspan against speed,
+- ``bridge_crossing.png``: (a) the largest absolute deck acceleration at midspan against speed,
   with the EN 1990 A2 limit for ballasted decks (3.5 m/s^2) and the resonance speeds
   ``v = f_1 d / k`` (d the vehicle spacing and the bogie centres); (b) the dynamic
   amplification of the midspan deflection; (c) the deck's history at the four coaches'

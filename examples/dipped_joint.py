@@ -1,4 +1,5 @@
 """Dipped joint: the P1 and P2 forces against speed, set against the P2 formula of Jenkins et al. (1974).
+======================================================================================================
 
 Runs preset ``dipped-joint`` (the example coach over a 10 mrad V with 0.6 m legs at
 x = 75.3 m, Hertz contact, smooth track otherwise) at 50-300 km/h, and writes into the

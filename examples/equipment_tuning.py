@@ -1,4 +1,5 @@
 """Seed 000: tuning the under-floor equipment's suspension against car body vibration.
+===================================================================================
 
 Runs the built-in sweep ``paper-equipment`` (preset ``paper-equipment``: a 4 t item at the
 centre of a flexible EMU car body, f_1 = 7.38 Hz, on mounts of frequency f_e and damping

@@ -1,4 +1,5 @@
 """Seed 001, Fig. 2: flexible vs rigid car body on the same ballasted track and irregularity.
+==========================================================================================
 
 Runs the built-in sweep ``paper-flexible-vs-rigid`` (preset ``paper-flexible`` with 20 and
 with 0 bending modes) and writes, into the output folder:

@@ -1,4 +1,5 @@
 """Real car bodies: a non-uniform body, its imported modes, and a converter on four mounts.
+========================================================================================
 
 The example coach at 250 km/h over 1.5 km of German low 1-120 m (presets
 ``carbody-heavy-ends`` and ``carbody-imported``), with

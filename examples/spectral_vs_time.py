@@ -1,4 +1,5 @@
 """The spectral method against time runs: expected values against the ensemble of long runs.
+=========================================================================================
 
 The example coach (20 modes, its equipment item) over German low 1-120 m on the DSM track
 (the moving window) and on a rigid track, at 100 and 250 km/h.  For each: the spectral

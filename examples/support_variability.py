@@ -1,4 +1,5 @@
 """Support variability: the loads a track engineer designs for, on a track whose supports scatter.
+===============================================================================================
 
 Runs preset ``support-variability`` (the example coach on Zhai's track, smooth rail, Hertz
 contact) as Monte Carlo ensembles (track-life.md s.6.4) at 160 and 300 km/h:

@@ -1,4 +1,5 @@
 """Transition zone: the example coach runs from a soft embankment onto a stiff approach.
+=====================================================================================
 
 Runs preset ``transition-zone`` (smooth track, subgrade stiffness 2.5e7 N/m before and
 3.1e8 N/m from x = 100 m on, the change spread linearly over a ramp on the soft side) at

@@ -1,4 +1,5 @@
 """A voided (hanging) sleeper: peak rail displacement and the load on the neighbouring sleepers.
+=============================================================================================
 
 Runs preset ``voided-sleeper`` (the example coach at 160 km/h on the smooth Zhai track,
 Hertz contact) with a gap of 0, 0.25, 0.5, 1, 1.5, 2 and 3 mm under one sleeper (75.0 m)

@@ -1,4 +1,5 @@
 """Wheel flat: peak impact force against speed, and the dip in force when the wheel leaves the rail.
+=================================================================================================
 
 Runs preset ``wheel-flat`` (the example coach, a 0.9 mm x 60 mm haversine flat on
 wheelset 1 meeting the rail first at x = 45 m and then every 2 pi R = 2.890 m, Hertz

@@ -1,4 +1,5 @@
 """The moving track window against the whole line: its error, its margins, its ends.
+=================================================================================
 
 The paper-flexible coach (20 modes) on a 600 m line with a German low 1-120 m profile,
 dt = 2e-4 s, two rail elements per bay, at 200 and 300 km/h; the oracle is the whole line

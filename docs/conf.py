@@ -1,0 +1,106 @@
+"""Sphinx configuration of railvti's documentation site.
+
+Build it with ``python -m sphinx -W -b html docs docs/_build/html`` (warnings are errors).
+The Markdown pages are read by MyST, the API reference is autosummary over
+``railvti.__all__`` with numpydoc, and sphinx-gallery runs every ``examples/*.py`` in its
+``--quick`` mode (``RAILVTI_GALLERY_FULL=1`` runs the full studies instead), collecting the
+PNG figures each script writes into its output folder.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+DOCS = Path(__file__).resolve().parent
+ROOT = DOCS.parent
+sys.path.insert(0, str(ROOT / "src"))  # a source tree without an install builds too
+sys.path.insert(0, str(DOCS))
+
+import railvti  # noqa: E402
+
+project = "railvti"
+author = "the railvti authors"
+copyright = "the railvti authors, MIT licence"
+release = railvti.__version__
+version = release
+
+extensions = [
+    "myst_parser",
+    "numpydoc",
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "sphinx.ext.mathjax",
+    "sphinx_gallery.gen_gallery",
+]
+
+source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+root_doc = "index"
+exclude_patterns = ["_build", "figures", "README.md", "**/sg_execution_times.rst", "sg_execution_times.rst"]
+suppress_warnings: list[str] = []
+
+html_theme = "furo"
+html_title = f"railvti {release}"
+html_static_path: list[str] = []
+
+# MyST: the Markdown pages as they are on the forge: `#heading` links, bare URLs as links,
+# $...$ maths where a page has it.
+myst_enable_extensions = ["linkify", "dollarmath", "colon_fence"]
+myst_heading_anchors = 4
+myst_linkify_fuzzy_links = False
+
+# API reference: numpydoc docstrings, one page per public name (railvti.__all__).
+autosummary_generate = True
+autosummary_imported_members = True
+autodoc_default_options = {"members": False}
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+numpydoc_validation_checks: set[str] = set()
+
+# The API reference page, written from railvti.__all__ at each build, so that a name added
+# to the public API gets its page by itself.
+API_GROUPS = {
+    "Scenarios": ["load_scenario", "scenario_from_dict", "Scenario", "Vehicle", "Equipment", "Track", "Contact",
+                  "Run", "Output", "ScenarioError", "ScenarioWarning"],
+    "Running and results": ["simulate", "read_result", "write_result", "spectral"],
+}
+
+
+def _api_page() -> str:
+    public = [n for n in railvti.__all__ if not n.startswith("_")]
+    groups = {title: [n for n in names if n in public] for title, names in API_GROUPS.items()}
+    grouped = {n for names in groups.values() for n in names}
+    groups["Other"] = [n for n in public if n not in grouped]
+    text = ["API reference", "=============", "",
+            "The public API of railvti (``railvti.__all__``); every name is imported from the package itself,",
+            "``import railvti``.", "", ".. currentmodule:: railvti", ""]
+    for title, names in groups.items():
+        if names:
+            text += [title, "-" * len(title), "", ".. autosummary::", "   :toctree: generated", "",
+                     *(f"   {n}" for n in names), ""]
+    return "\n".join(text)
+
+
+_api = DOCS / "api.rst"
+if not _api.exists() or _api.read_text() != _api_page():
+    _api.write_text(_api_page())
+
+# The gallery: every examples/*.py, quick, into auto_examples/ (picked up by file name, so
+# a new script slots in by itself); hooks in gallery_hooks.py.
+sphinx_gallery_conf = {
+    "examples_dirs": str(ROOT / "examples"),
+    "gallery_dirs": "auto_examples",
+    "filename_pattern": r"/[^/]+\.py$",  # run every script
+    "ignore_pattern": r"__init__\.py|/_",
+    "reset_argv": "gallery_hooks.reset_argv",
+    "image_scrapers": ("gallery_hooks.written_figures",),
+    "reset_modules": ("matplotlib",),
+    "download_all_examples": False,
+    "remove_config_comments": True,
+    "write_computation_times": True,
+    "show_memory": False,
+    "plot_gallery": "True",
+    "abort_on_example_error": True,
+    "only_warn_on_example_error": False,
+    "within_subsection_order": "FileNameSortKey",
+}

@@ -1,0 +1,169 @@
+"""The documentation site (docs/conf.py): it builds with warnings as errors, its gallery holds
+every example with the figure it writes, no internal link points nowhere, the references
+page links its sources, and it loads in headless Chromium without console errors, its
+search finding ``simulate``.
+
+``.ci/run`` builds the site first (``python -m sphinx -W -b html docs docs/_build/html``,
+failing CI on any warning) and names it in ``RAILVTI_DOCS_HTML``; without it this module
+builds the site itself (a few minutes: the gallery runs every example quick), and skips
+where Sphinx is not installed (the ``docs`` extra), except in CI.
+"""
+
+from __future__ import annotations
+
+import functools
+import http.server
+import os
+import re
+import subprocess
+import sys
+import threading
+from html.parser import HTMLParser
+from pathlib import Path
+from urllib.parse import unquote, urlsplit
+
+import pytest
+
+ROOT = Path(__file__).parent.parent
+EXAMPLES = sorted(p for p in (ROOT / "examples").glob("*.py") if not p.name.startswith("_"))
+REQUIRE = os.environ.get("RAILVTI_REQUIRE_BROWSER") == "1"  # set in CI, as for the report's browser test
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory) -> Path:
+    given = os.environ.get("RAILVTI_DOCS_HTML")
+    if given:
+        html = Path(given)
+        assert (html / "index.html").exists(), f"RAILVTI_DOCS_HTML={given} holds no built site"
+        return html
+    try:
+        import sphinx  # noqa: F401
+        import sphinx_gallery  # noqa: F401
+    except ImportError:
+        if REQUIRE:
+            pytest.fail('Sphinx is missing: CI installs the docs extra (pip install -e ".[test,docs]")')
+        pytest.skip('no Sphinx: pip install -e ".[docs]" to build the site')
+    html = tmp_path_factory.mktemp("site") / "html"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")])}
+    done = subprocess.run([sys.executable, "-m", "sphinx", "-W", "-q", "-b", "html", str(ROOT / "docs"), str(html)],
+                          capture_output=True, text=True, env=env, timeout=1500)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    return html
+
+
+class _Links(HTMLParser):
+    """The ids and the href/src targets of one HTML page."""
+
+    def __init__(self):
+        super().__init__()
+        self.ids: set[str] = set()
+        self.targets: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        for key in ("id", "name"):
+            if a.get(key):
+                self.ids.add(a[key])
+        for key in ("href", "src"):
+            if a.get(key) and not (tag == "a" and key == "src"):
+                self.targets.append(a[key])
+
+
+@functools.lru_cache(maxsize=None)
+def _page(path: Path) -> _Links:
+    p = _Links()
+    p.feed(path.read_text(encoding="utf-8", errors="replace"))
+    return p
+
+
+def test_the_site_builds_and_lists_the_pages_and_the_api(site):
+    for page in ("index", "scenario", "model", "references", "api", "auto_examples/index", "search"):
+        assert (site / f"{page}.html").exists(), page
+    api = (site / "api.html").read_text()
+    import railvti
+
+    for name in railvti.__all__:
+        if not name.startswith("_"):
+            assert f"generated/railvti.{name}.html" in api, name
+    assert "Parameters" in (site / "generated" / "railvti.scenario_from_dict.html").read_text()  # numpydoc
+
+
+def test_the_gallery_holds_every_example_with_its_figure(site):
+    index = (site / "auto_examples" / "index.html").read_text()
+    for script in EXAMPLES:
+        page = site / "auto_examples" / f"{script.stem}.html"
+        assert page.exists(), f"no gallery page for {script.name}"
+        assert f"{script.stem}.html" in index, f"the gallery's index misses {script.name}"
+        images = [t for t in _page(page).targets if re.search(rf"sphx_glr_{script.stem}_\d+\.png$", t)]
+        assert images, f"the gallery page of {script.name} shows no figure"
+        for src in images:
+            assert (page.parent / unquote(src)).stat().st_size > 5_000, src
+
+
+def test_no_internal_link_points_nowhere(site):
+    dangling = []
+    pages = sorted(site.rglob("*.html"))
+    assert len(pages) > 20
+    for page in pages:
+        for target in _page(page).targets:
+            parts = urlsplit(target)
+            if parts.scheme or target.startswith("//"):
+                continue
+            dest = page if not parts.path else (page.parent / unquote(parts.path)).resolve()
+            if not dest.exists():
+                dangling.append(f"{page.relative_to(site)} -> {target}")
+            elif parts.fragment and dest.suffix == ".html" and unquote(parts.fragment) not in _page(dest).ids:
+                dangling.append(f"{page.relative_to(site)} -> {target} (no such anchor)")
+    assert not dangling, "\n".join(dangling[:40])
+
+
+def test_the_references_page_links_its_sources(site):
+    text = (ROOT / "docs" / "references.md").read_text()
+    dois = set(re.findall(r"https://doi\.org/[^\s)\]>,;]+[^\s)\]>,;.]", text))
+    assert len(dois) >= 5
+    hrefs = set(_page(site / "references.html").targets)
+    missing = [d for d in dois if d not in hrefs]
+    assert not missing, missing
+
+
+def _browser():
+    try:
+        from playwright import sync_api
+    except ImportError:
+        sync_api = None
+    chromium = next((p for p in ("/usr/bin/chromium", "/usr/bin/chromium-browser") if Path(p).exists()), None)
+    if sync_api is None or chromium is None:
+        why = "no playwright or no chromium (.ci/run installs Debian's chromium)"
+        if REQUIRE:
+            pytest.fail(f"{why} (RAILVTI_REQUIRE_BROWSER=1)")
+        pytest.skip(why)
+    return sync_api, chromium
+
+
+def test_the_site_loads_in_chromium_and_its_search_finds_simulate(site):
+    sync_api, chromium = _browser()
+    handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(site))
+    handler.log_message = lambda *a, **k: None
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    base = f"http://127.0.0.1:{server.server_address[1]}"
+    errors = []
+    try:
+        with sync_api.sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+            page = browser.new_page()
+            page.on("console", lambda m: errors.append(f"{page.url}: {m.text}") if m.type == "error" else None)
+            page.on("pageerror", lambda e: errors.append(f"{page.url}: {e}"))
+            for path in ("index.html", "scenario.html", "api.html", "auto_examples/index.html",
+                         f"auto_examples/{EXAMPLES[0].stem}.html", "generated/railvti.simulate.html"):
+                page.goto(f"{base}/{path}")
+                page.wait_for_load_state("load")
+            page.goto(f"{base}/search.html?q=simulate")
+            results = page.locator("#search-results li")
+            results.first.wait_for(timeout=30_000)
+            found = results.all_inner_texts()
+            browser.close()
+    finally:
+        server.shutdown()
+    assert errors == []
+    assert any("simulate" in t for t in found), found
