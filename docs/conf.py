@@ -9,6 +9,7 @@ PNG figures each script writes into its output folder.
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -103,4 +104,5 @@ sphinx_gallery_conf = {
     "abort_on_example_error": True,
     "only_warn_on_example_error": False,
     "within_subsection_order": "FileNameSortKey",
+    "parallel": int(os.environ.get("RAILVTI_GALLERY_JOBS", "2")),  # examples at once (joblib)
 }

@@ -77,7 +77,7 @@ def _rows(name: str, sweep, summary, out_dir: Path, ei_base: float, rigid_peak: 
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-stiffness", help="output folder")
     parser.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     parser.add_argument("--quick", action="store_true", help="9 values in the fine sweep instead of 41")

@@ -196,7 +196,7 @@ def draw(grid: list, refs: dict, ratios, zetas, opts: dict, dva, path: Path) -> 
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-equipment", help="output folder")
     parser.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     parser.add_argument("--scheduler", default=None, help="dask.distributed scheduler address (tcp://host:8786)")

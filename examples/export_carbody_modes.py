@@ -72,7 +72,7 @@ def plot_shapes(xi: np.ndarray, Y: np.ndarray, frequencies: list[float], path: P
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default=".", help="folder for the CSV")
     parser.add_argument("--quick", action="store_true", help="500 elements instead of 2000")
     args = parser.parse_args(argv)

@@ -35,7 +35,7 @@ SWEEP = "paper-flexible-vs-rigid"
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-flexible", help="output folder")
     parser.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     args = parser.parse_args(argv)

@@ -94,7 +94,7 @@ def evaluate(name: str, d: dict) -> dict:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-carbody", help="output folder")
     parser.add_argument("--quick", action="store_true", help="600 m of line")
     args = parser.parse_args(argv)

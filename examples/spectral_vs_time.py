@@ -72,7 +72,7 @@ def ensemble(d: dict, seeds: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-spectral", help="output folder")
     parser.add_argument("--quick", action="store_true", help="100 km/h on the DSM track, three seeds")
     args = parser.parse_args(argv)

@@ -110,7 +110,7 @@ def pooled(members: list[dict]) -> dict:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-support-variability", help="output folder")
     parser.add_argument("--quick", action="store_true", help="two cases at 160 km/h, 4 members, dt = 4e-4 s")
     parser.add_argument("--members", type=int, default=None, help=f"members per case (default {MEMBERS})")

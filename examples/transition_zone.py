@@ -142,7 +142,7 @@ def run_case(d: dict, speed: float, ramp: float, time_step: float | None) -> tup
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-transition", help="output folder")
     parser.add_argument("--quick", action="store_true", help="160 km/h, ramps 0, 6, 12 m, dt = 2e-4 s")
     args = parser.parse_args(argv)

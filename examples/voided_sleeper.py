@@ -91,7 +91,7 @@ def _run(label: str, count: int, gap, scenario) -> tuple[dict, tuple]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-voids", help="output folder")
     parser.add_argument("--quick", action="store_true",
                         help=f"gaps {', '.join(f'{g:g}' for g in QUICK_GAPS_MM)} mm at dt = {QUICK_TIME_STEP:g} s")

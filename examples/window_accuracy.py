@@ -82,7 +82,7 @@ def free_front_run(sc):
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-window", help="output folder")
     parser.add_argument("--quick", action="store_true", help="200 km/h only, three margins")
     args = parser.parse_args(argv)

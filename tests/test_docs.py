@@ -119,7 +119,12 @@ def test_no_internal_link_points_nowhere(site):
 
 def test_the_references_page_links_its_sources(site):
     text = (ROOT / "docs" / "references.md").read_text()
-    dois = set(re.findall(r"https://doi\.org/[^\s)\]>,;]+[^\s)\]>,;.]", text))
+    dois = set()
+    for doi in re.findall(r"https://doi\.org/10\.\d{4,9}/[^\s\]>]+", text):
+        doi = doi.rstrip(".,;*`")
+        while doi.endswith(")") and doi.count(")") > doi.count("("):
+            doi = doi[:-1].rstrip(".,;")
+        dois.add(doi)
     assert len(dois) >= 5
     hrefs = set(_page(site / "references.html").targets)
     missing = [d for d in dois if d not in hrefs]
@@ -142,18 +147,22 @@ def _browser():
 
 def test_the_site_loads_in_chromium_and_its_search_finds_simulate(site):
     sync_api, chromium = _browser()
-    handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(site))
-    handler.log_message = lambda *a, **k: None
+    class Quiet(http.server.SimpleHTTPRequestHandler):
+        def log_message(self, *args):
+            pass
+
+    handler = functools.partial(Quiet, directory=str(site))
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     base = f"http://127.0.0.1:{server.server_address[1]}"
-    errors = []
+    errors, missing = [], []
     try:
         with sync_api.sync_playwright() as p:
             browser = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
             page = browser.new_page()
             page.on("console", lambda m: errors.append(f"{page.url}: {m.text}") if m.type == "error" else None)
             page.on("pageerror", lambda e: errors.append(f"{page.url}: {e}"))
+            page.on("response", lambda r: missing.append(r.url) if r.status >= 400 else None)
             for path in ("index.html", "scenario.html", "api.html", "auto_examples/index.html",
                          f"auto_examples/{EXAMPLES[0].stem}.html", "generated/railvti.simulate.html"):
                 page.goto(f"{base}/{path}")
@@ -165,5 +174,9 @@ def test_the_site_loads_in_chromium_and_its_search_finds_simulate(site):
             browser.close()
     finally:
         server.shutdown()
+    # the browser asks for /favicon.ico by itself, the site links none: its 404 is no error of the site's
+    missing = [u for u in missing if not u.endswith("/favicon.ico")]
+    assert missing == []
+    errors = [e for e in errors if "status of 404" not in e or missing]
     assert errors == []
     assert any("simulate" in t for t in found), found
