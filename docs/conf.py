@@ -104,5 +104,7 @@ sphinx_gallery_conf = {
     "abort_on_example_error": True,
     "only_warn_on_example_error": False,
     "within_subsection_order": "FileNameSortKey",
-    "parallel": int(os.environ.get("RAILVTI_GALLERY_JOBS", "2")),  # examples at once (joblib)
+    # examples at once (joblib): one by default, since an example's own process pool
+    # (support_variability.py) breaks inside joblib's workers
+    "parallel": int(os.environ.get("RAILVTI_GALLERY_JOBS", "1")),
 }
