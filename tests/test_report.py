@@ -42,10 +42,14 @@ def test_report_is_self_contained_and_holds_the_files_numbers(report):
     assert not re.search(r"""(src|href)\s*=\s*["']?\s*(https?:|//)""", text)  # nothing from the network
     ds = railvti.read_result(result)
     cells = _cells(text)
-    assert cells["max |car body centre acceleration|"] == f"{ds.attrs['max_abs_carbody_centre_acceleration']:.6g}"
-    assert cells["max contact force"] == f"{ds.attrs['max_contact_force'] / 1e3:.6g}"
+    # the digits an engineer reads off: 3 significant for accelerations, 0.1 kN, 1 um, 2 decimals for W_z
+    assert cells["max |car body centre acceleration|"] == f"{ds.attrs['max_abs_carbody_centre_acceleration']:.3g}"
+    assert cells["max contact force"] == f"{ds.attrs['max_contact_force'] / 1e3:.1f}"
+    x = ds.rail_point.values[0]
+    assert cells[f"max rail displacement at {x:g} m"] == f"{np.atleast_1d(ds.attrs['max_rail_displacement'])[0] * 1e3:.3f}"
     for p in ds.carbody_point.values:
-        assert cells[f"Sperling W_z, vehicle 1 at {p:g} m"] == f"{float(ds.sperling_wz.sel(vehicle=1, carbody_point=p)):.6g}"
+        assert cells[f"Sperling W_z, vehicle 1 at {p:g} m"] == f"{float(ds.sperling_wz.sel(vehicle=1, carbody_point=p)):.2f}"
+        assert cells[f"ISO 2631 a_wb, vehicle 1 at {p:g} m"] == f"{float(ds.iso2631_awb.sel(vehicle=1, carbody_point=p)):.3g}"
     assert ds.attrs["railvti_version"] in text and ds.attrs["date_created"] in text
     assert 'name = &quot;main job' in text  # the scenario's text, escaped
 
@@ -91,7 +95,7 @@ def test_report_loads_in_a_headless_browser_with_every_figure_visible(report):
         browser.close()
     assert errors == []
     assert all(u.startswith(("file:", "data:")) for u in requests), requests
-    assert first == f"{ds.attrs['max_abs_carbody_centre_acceleration']:.6g}"
+    assert first == f"{ds.attrs['max_abs_carbody_centre_acceleration']:.3g}"
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX file modes")
@@ -127,3 +131,38 @@ def test_the_deflection_figure_draws_the_dynamic_bending_only():
     dyn, sag = dynamic_bending(ds.modal_coordinate.isel(vehicle=0).values, Y)
     assert np.abs(dyn[0]).max() == 0.0
     assert np.ptp(sag) > 5e-3 and np.abs(dyn).max() < 0.05 * np.ptp(sag)
+
+
+def test_contact_statistics_per_wheel_and_the_largest_event():
+    """On a made-up record of two wheels about P0 = 60 and 70 kN: the statistics are numpy's,
+    and the largest event is the largest |F - P0| (wheel 2's dip at step 700, not wheel 1's
+    higher peak, which is a smaller increment)."""
+    from railvti.plot import contact_statistics
+
+    t = np.arange(1000) * 1e-3
+    F = np.column_stack([60e3 + 5e3 * np.sin(40 * t), 70e3 + 2e3 * np.cos(25 * t)])
+    F[300, 0] = 72e3  # +12 kN on wheel 1
+    F[700, 1] = 50e3  # -20 kN on wheel 2
+    st = contact_statistics(F, np.array([60e3, 70e3]))
+    assert st["event"] == (700, 1)
+    np.testing.assert_allclose(st["mean"], F.mean(axis=0))
+    np.testing.assert_allclose(st["std"], F.std(axis=0))
+    np.testing.assert_allclose(st["q_hi"], np.percentile(F, 99.9, axis=0))
+    assert st["max"][0] == 72e3 and st["min"][1] == 50e3
+
+
+def test_the_contact_figure_has_statistics_zoom_and_spectrum(report):
+    from railvti import plot
+
+    result, _ = report
+    saved = {}
+
+    def save(fig, plt, name):
+        saved[name] = [a.get_title() for a in fig.axes]
+        plt.close(fig)
+
+    with railvti.read_result(result) as ds:
+        plot._contact_figure(ds, ds.time.values, save)
+    titles = saved["contact_force.png"]
+    assert titles[0].startswith("(a) per-wheel statistics") and titles[1].startswith("(b) largest |F - P0|")
+    assert titles[2].startswith("(c) spectrum")

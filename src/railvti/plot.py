@@ -237,14 +237,78 @@ def _acceleration_figure(ds, t, x, nveh, save) -> None:
     save(fig, plt, "carbody_acceleration.png")
 
 
+#: The quantiles of the contact force's per-wheel statistics (contact_statistics), %.
+FORCE_QUANTILES = (0.1, 99.9)
+
+
+def contact_statistics(force: np.ndarray, static: np.ndarray) -> dict[str, np.ndarray]:
+    """Per-wheel statistics of contact force time histories ``force`` (steps x wheels, N)
+    around their static loads ``static`` (N): mean, standard deviation, the
+    :data:`FORCE_QUANTILES` quantiles, min and max, and the step and wheel of the largest
+    dynamic increment ``|F - P0|`` (``event``: (step, wheel index))."""
+    force = np.asarray(force, dtype=float)
+    dyn = np.abs(force - np.asarray(static, dtype=float)[None, :])
+    step, wheel = np.unravel_index(int(np.argmax(dyn)), dyn.shape)
+    lo, hi = np.percentile(force, FORCE_QUANTILES, axis=0)
+    return {"mean": force.mean(axis=0), "std": force.std(axis=0), "q_lo": lo, "q_hi": hi,
+            "min": force.min(axis=0), "max": force.max(axis=0), "event": (int(step), int(wheel))}
+
+
 def _contact_figure(ds, t, save) -> None:
-    plt, fig, ax = _figure(figsize=(10, 4))
-    for w in ds.wheelset.values:
-        ax[0, 0].plot(t, ds.contact_force.sel(wheelset=w).values / 1e3, lw=0.8, label=f"wheelset {w}")
-    ax[0, 0].set_xlabel("time [s]")
-    ax[0, 0].set_ylabel("contact force per wheel [kN]")
-    ax[0, 0].grid(alpha=0.3)
-    ax[0, 0].legend(fontsize=8, ncol=4)
+    """Contact force: (a) per-wheel statistics against the static load, (b) a zoom on the
+    largest dynamic increment, (c) the force's spectrum per wheel (readable on a long run,
+    where the time histories of every wheel overlay into a band)."""
+    from scipy.signal import welch
+
+    plt, fig, ax = _figure(1, 3, figsize=(14, 4.2), width_ratios=(1.0, 1.4, 1.4))
+    wheels = ds.wheelset.values
+    F = ds.contact_force.values
+    static = np.broadcast_to(np.atleast_1d(ds.attrs.get("static_wheel_load", F.mean(axis=0))), (F.shape[1],))
+    st = contact_statistics(F, static)
+    a = ax[0, 0]
+    pos = np.arange(len(wheels))
+    a.vlines(pos, st["min"] / 1e3, st["max"] / 1e3, color="0.6", lw=1.0, label="min .. max")
+    a.vlines(pos, st["q_lo"] / 1e3, st["q_hi"] / 1e3, color="C0", lw=4.0,
+             label=f"{FORCE_QUANTILES[0]:g} .. {FORCE_QUANTILES[1]:g} %")
+    a.errorbar(pos, st["mean"] / 1e3, yerr=st["std"] / 1e3, fmt="o", color="C3", ms=4, capsize=4,
+               label="mean +- std")
+    a.plot(pos, static / 1e3, "k_", ms=16, mew=1.5, label="static load P0")
+    a.set_xticks(pos, [str(w) for w in wheels])
+    a.set(xlabel="wheelset", ylabel="contact force per wheel [kN]", title="(a) per-wheel statistics")
+    a.grid(alpha=0.3)
+    a.legend(fontsize=7)
+
+    step, k = st["event"]
+    dt = float(t[1] - t[0]) if len(t) > 1 else 1.0
+    half = max(10, min(len(t) // 2, int(round(0.05 / dt))))  # +- 50 ms around the event
+    sl = slice(max(0, step - half), min(len(t), step + half + 1))
+    b = ax[0, 1]
+    for j, w in enumerate(wheels):
+        b.plot(t[sl], F[sl, j] / 1e3, lw=1.4 if j == k else 0.7, alpha=1.0 if j == k else 0.5,
+               label=f"wheelset {w}" + (" (largest event)" if j == k else ""))
+    b.axhline(static[k] / 1e3, color="k", lw=0.8, ls="--")
+    b.plot(t[step], F[step, k] / 1e3, "o", color="C3", ms=5)
+    x_ev = ds.leading_wheelset_position.values[step] if "leading_wheelset_position" in ds else float("nan")
+    b.set(xlabel="time [s]", ylabel="contact force per wheel [kN]",
+          title=f"(b) largest |F - P0|: {abs(F[step, k] - static[k]) / 1e3:.1f} kN, wheelset {wheels[k]}, "
+                f"t = {t[step]:.3f} s (leading wheelset at {x_ev:.1f} m)")
+    b.title.set_fontsize(9)
+    b.grid(alpha=0.3)
+    b.legend(fontsize=7)
+
+    c = ax[0, 2]
+    if len(t) >= 16:
+        nper = int(min(len(t), 2 ** int(np.floor(np.log2(max(16, min(len(t) // 4, int(round(2.0 / dt)))))))))
+        for j, w in enumerate(wheels):
+            f, pxx = welch(F[:, j] - F[:, j].mean(), fs=1.0 / dt, nperseg=nper)
+            c.loglog(f[1:], pxx[1:] / 1e6, lw=0.8, label=f"wheelset {w}")
+        c.set_xlim(left=max(0.5, f[1]))
+        top = c.get_ylim()[1]
+        c.set_ylim(bottom=max(c.get_ylim()[0], top * 1e-9))  # eight decades below the peak: the noise floor off
+    c.set(xlabel="frequency [Hz]", ylabel="PSD of F - mean [kN$^2$/Hz]",
+          title=f"(c) spectrum (Welch, {len(t) * dt:.3g} s of record)")
+    c.grid(alpha=0.3, which="both")
+    c.legend(fontsize=7)
     save(fig, plt, "contact_force.png")
 
 

@@ -18,29 +18,38 @@ import numpy as np
 __all__ = ["report_rows", "write_report"]
 
 
+#: How many digits the report's table shows, by unit: what a railway engineer reads off
+#: (forces to 0.1 kN, displacements to 1 um, accelerations and a_wb to three significant
+#: digits, Sperling W_z, N_MV,z and the dynamic amplification to two decimals).
+DIGITS = {"kN": ".1f", "mm": ".3f", "m/s^2": ".3g", "index": ".2f", "1": ".2f"}
+
+
+def _shown(value: float, unit: str) -> str:
+    """``value`` with the report's digits for ``unit`` (:data:`DIGITS`)."""
+    return format(value, DIGITS[unit])
+
+
 def report_rows(ds) -> list[tuple[str, str, str]]:
     """The report's table: ``(quantity, value, unit)`` from a result's summaries and comfort
-    indices (the numbers as the file holds them, to 6 significant digits)."""
+    indices, the values with the digits of :data:`DIGITS` (the file holds them in full)."""
     a = ds.attrs
-    rows = [("max |car body centre acceleration|", f"{float(a['max_abs_carbody_centre_acceleration']):.6g}", "m/s^2"),
-            ("max contact force", f"{float(a['max_contact_force']) / 1e3:.6g}", "kN"),
-            ("min contact force", f"{float(a['min_contact_force']) / 1e3:.6g}", "kN")]
+    rows = [("max |car body centre acceleration|", float(a["max_abs_carbody_centre_acceleration"]), "m/s^2"),
+            ("max contact force", float(a["max_contact_force"]) / 1e3, "kN"),
+            ("min contact force", float(a["min_contact_force"]) / 1e3, "kN")]
     for x, u in zip(ds.rail_point.values, np.atleast_1d(a["max_rail_displacement"])):
-        rows.append((f"max rail displacement at {x:g} m", f"{float(u) * 1e3:.6g}", "mm"))
+        rows.append((f"max rail displacement at {x:g} m", float(u) * 1e3, "mm"))
     if "max_bridge_displacement" in ds:
         for q, x in enumerate(ds.bridge_point.values):
-            rows.append((f"max deck displacement at {x:g} m", f"{float(ds.max_bridge_displacement[q]) * 1e3:.6g}", "mm"))
-            rows.append((f"max |deck acceleration| at {x:g} m", f"{float(ds.max_abs_bridge_acceleration[q]):.6g}",
-                         "m/s^2"))
-            rows.append((f"dynamic amplification at {x:g} m", f"{float(ds.bridge_daf[q]):.6g}", "1"))
-    for key, name, unit in (("sperling_wz", "Sperling W_z", "1"), ("iso2631_awb", "ISO 2631 a_wb", "m/s^2"),
-                            ("en12299_nmvz", "EN 12299 N_MV,z", "1")):
+            rows.append((f"max deck displacement at {x:g} m", float(ds.max_bridge_displacement[q]) * 1e3, "mm"))
+            rows.append((f"max |deck acceleration| at {x:g} m", float(ds.max_abs_bridge_acceleration[q]), "m/s^2"))
+            rows.append((f"dynamic amplification at {x:g} m", float(ds.bridge_daf[q]), "1"))
+    for key, name, unit in (("sperling_wz", "Sperling W_z", "index"), ("iso2631_awb", "ISO 2631 a_wb", "m/s^2"),
+                            ("en12299_nmvz", "EN 12299 N_MV,z", "index")):
         if key in ds:
             for v in ds.vehicle.values:
                 for p in ds.carbody_point.values:
-                    value = float(ds[key].sel(vehicle=v, carbody_point=p))
-                    rows.append((f"{name}, vehicle {v} at {p:g} m", f"{value:.6g}", unit))
-    return rows
+                    rows.append((f"{name}, vehicle {v} at {p:g} m", float(ds[key].sel(vehicle=v, carbody_point=p)), unit))
+    return [(q, _shown(value, unit), "1" if unit == "index" else unit) for q, value, unit in rows]
 
 
 def _summary(ds) -> list[str]:
