@@ -68,6 +68,19 @@ def test_the_example_parts_are_the_example_scenario():
     assert sc.to_dict() == example.to_dict()
 
 
+def test_the_comfort_preset_is_built_from_library_parts():
+    """en12299-300 names the example coach and Zhai's track, and gets the coach and track of
+    the explicit scenario-example (the values it spelt out before it named the parts)."""
+    raw = tomllib.loads(preset_path("en12299-300").read_text())
+    assert raw["vehicles"] == [{"preset": "example-coach"}]
+    assert raw["track"] == {"preset": "zhai-ballasted", "length": 25320.0, "window": "auto"}
+    long, example = railvti.load_scenario(preset_path("en12299-300")), railvti.load_scenario(preset_path("scenario-example"))
+    assert long.vehicles == example.vehicles
+    assert long.track.replace(length=example.track.length, window=example.track.window) == example.track
+    r = CliRunner().invoke(main, ["check", "--preset", "en12299-300"])
+    assert r.exit_code == 0 and "library part 'example-coach'" in r.output and "library part 'zhai-ballasted'" in r.output
+
+
 def test_an_override_changes_just_that_key():
     plain = railvti.scenario_from_dict(with_parts()).to_dict()
     over = railvti.scenario_from_dict(with_parts(vehicle_keys={"modal_damping": 0.05},
