@@ -163,8 +163,9 @@ def test_the_site_loads_in_chromium_and_its_search_finds_simulate(site):
             page.on("console", lambda m: errors.append(f"{page.url}: {m.text}") if m.type == "error" else None)
             page.on("pageerror", lambda e: errors.append(f"{page.url}: {e}"))
             page.on("response", lambda r: missing.append(r.url) if r.status >= 400 else None)
-            for path in ("index.html", "scenario.html", "api.html", "auto_examples/index.html",
-                         f"auto_examples/{EXAMPLES[0].stem}.html", "generated/railvti.simulate.html"):
+            pages = [p.relative_to(site).as_posix() for p in sorted(site.glob("*.html")) + sorted(
+                (site / "auto_examples").glob("*.html")) if p.name != "search.html"]
+            for path in pages + ["generated/railvti.simulate.html"]:
                 page.goto(f"{base}/{path}")
                 page.wait_for_load_state("load")
             page.goto(f"{base}/search.html?q=simulate")
