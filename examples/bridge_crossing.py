@@ -1,10 +1,11 @@
 """Bridge crossing: deck acceleration and dynamic amplification against speed, one coach and a train of four.
+==========================================================================================================
 
 Runs preset ``bridge-crossing`` (the example coach with its flexible car body over a 25.2 m
 simply supported deck, German low profile) at 100-400 km/h with one coach and with four
 coupled 25 m apart, and the same runs without the deck, and writes into the output folder:
 
-- ``bridge_crossing.png``: (a) the largest |deck acceleration| at midspan against speed,
+- ``bridge_crossing.png``: (a) the largest absolute deck acceleration at midspan against speed,
   with the EN 1990 A2 limit for ballasted decks (3.5 m/s^2) and the resonance speeds
   ``v = f_1 d / k`` (d the vehicle spacing and the bogie centres); (b) the dynamic
   amplification of the midspan deflection; (c) the deck's history at the four coaches'
@@ -62,7 +63,7 @@ def centre_window(sc: railvti.Scenario, ds) -> np.ndarray:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-bridge", help="output folder")
     parser.add_argument("--quick", action="store_true", help=f"speeds {QUICK_SPEEDS} km/h only")
     args = parser.parse_args(argv)

@@ -1,4 +1,5 @@
 """Dipped joint: the P1 and P2 forces against speed, set against the P2 formula of Jenkins et al. (1974).
+======================================================================================================
 
 Runs preset ``dipped-joint`` (the example coach over a 10 mrad V with 0.6 m legs at
 x = 75.3 m, Hertz contact, smooth track otherwise) at 50-300 km/h, and writes into the
@@ -126,7 +127,7 @@ def kink_p2(scenario: railvti.Scenario, contact_stiffness: float) -> float:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-dipped-joint", help="output folder")
     parser.add_argument("--quick", action="store_true", help=f"speeds {QUICK_SPEEDS} km/h only")
     args = parser.parse_args(argv)

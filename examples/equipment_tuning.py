@@ -1,4 +1,5 @@
 """Seed 000: tuning the under-floor equipment's suspension against car body vibration.
+===================================================================================
 
 Runs the built-in sweep ``paper-equipment`` (preset ``paper-equipment``: a 4 t item at the
 centre of a flexible EMU car body, f_1 = 7.38 Hz, on mounts of frequency f_e and damping
@@ -195,7 +196,7 @@ def draw(grid: list, refs: dict, ratios, zetas, opts: dict, dva, path: Path) -> 
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-equipment", help="output folder")
     parser.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     parser.add_argument("--scheduler", default=None, help="dask.distributed scheduler address (tcp://host:8786)")

@@ -1,4 +1,5 @@
 """Seed 001, Fig. 2: flexible vs rigid car body on the same ballasted track and irregularity.
+==========================================================================================
 
 Runs the built-in sweep ``paper-flexible-vs-rigid`` (preset ``paper-flexible`` with 20 and
 with 0 bending modes) and writes, into the output folder:
@@ -34,7 +35,7 @@ SWEEP = "paper-flexible-vs-rigid"
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-flexible", help="output folder")
     parser.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     args = parser.parse_args(argv)

@@ -1,4 +1,5 @@
 """The spectral method against time runs: expected values against the ensemble of long runs.
+=========================================================================================
 
 The example coach (20 modes, its equipment item) over German low 1-120 m on the DSM track
 (the moving window) and on a rigid track, at 100 and 250 km/h.  For each: the spectral
@@ -71,7 +72,7 @@ def ensemble(d: dict, seeds: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-spectral", help="output folder")
     parser.add_argument("--quick", action="store_true", help="100 km/h on the DSM track, three seeds")
     args = parser.parse_args(argv)

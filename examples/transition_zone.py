@@ -1,4 +1,5 @@
 """Transition zone: the example coach runs from a soft embankment onto a stiff approach.
+=====================================================================================
 
 Runs preset ``transition-zone`` (smooth track, subgrade stiffness 2.5e7 N/m before and
 3.1e8 N/m from x = 100 m on, the change spread linearly over a ramp on the soft side) at
@@ -141,7 +142,7 @@ def run_case(d: dict, speed: float, ramp: float, time_step: float | None) -> tup
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-transition", help="output folder")
     parser.add_argument("--quick", action="store_true", help="160 km/h, ramps 0, 6, 12 m, dt = 2e-4 s")
     args = parser.parse_args(argv)

@@ -1,4 +1,5 @@
 """Wheel flat: peak impact force against speed, and the dip in force when the wheel leaves the rail.
+=================================================================================================
 
 Runs preset ``wheel-flat`` (the example coach, a 0.9 mm x 60 mm haversine flat on
 wheelset 1 meeting the rail first at x = 45 m and then every 2 pi R = 2.890 m, Hertz
@@ -92,7 +93,7 @@ def _run(scenario: railvti.Scenario) -> dict:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-wheel-flat", help="output folder")
     parser.add_argument("--quick", action="store_true", help=f"speeds {QUICK_SPEEDS} km/h only")
     args = parser.parse_args(argv)

@@ -1,4 +1,5 @@
 """The moving track window against the whole line: its error, its margins, its ends.
+=================================================================================
 
 The paper-flexible coach (20 modes) on a 600 m line with a German low 1-120 m profile,
 dt = 2e-4 s, two rail elements per bay, at 200 and 300 km/h; the oracle is the whole line
@@ -81,7 +82,7 @@ def free_front_run(sc):
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").partition("\n")[0])  # "" in the docs gallery
     parser.add_argument("-o", "--output", default="study-window", help="output folder")
     parser.add_argument("--quick", action="store_true", help="200 km/h only, three margins")
     args = parser.parse_args(argv)
