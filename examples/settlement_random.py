@@ -55,7 +55,7 @@ def sweep_file(out: Path, quick: bool) -> Path:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
     ap.add_argument("-o", "--out", default="settlement_random_out", help="output folder")
     ap.add_argument("--quick", action="store_true", help="3 members, 3 iterations (tests)")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")

@@ -69,7 +69,7 @@ def label(case: dict) -> str:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
     ap.add_argument("-o", "--out", default="settlement_transition_out", help="output folder")
     ap.add_argument("--quick", action="store_true", help="the base case, 3 iterations (tests)")
     args = ap.parse_args()
