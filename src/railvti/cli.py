@@ -667,7 +667,8 @@ def receptance(file: str, at: str, fmin: float, fmax: float, n: int, output: str
              ("anti-resonance above sleeper", res.sleeper_antiresonance)]
     for name, f in lines:
         click.echo(f"  {name:<36} " + (f"{f:8.1f} Hz" if f is not None else "     not found"))
-    click.echo(f"  {'pinned-pinned, EB formula':<36} {res.pinned_pinned_formula:8.1f} Hz")
+    beam = "Timoshenko span" if system.track.rail_beam == "timoshenko" else "EB formula"
+    click.echo(f"  {'pinned-pinned, ' + beam:<36} {res.pinned_pinned_formula:8.1f} Hz")
     click.echo(f"  {'static flexibility above sleeper':<36} {abs(r_s.rail[0]):.4e} m/N at {fmin:g} Hz")
 
     if output:

@@ -46,7 +46,7 @@ import scipy.linalg
 from . import kernel
 from .model import CONTACT_HERTZ, Excitation, Model, Train, assemble, build_train, settle_step, step_positions
 from .scenario import SUPPORT_KEYS, Scenario
-from .track import deck_slots, rail_element_matrices, supports_at
+from .track import deck_slots, rail_element_matrices, rail_matrices, supports_at
 
 __all__ = ["Train", "build_train", "RawRun", "RunStats", "newmark", "run", "prepare", "RunawayError",
            "irregularity_on_steps", "CHUNK_STEPS"]
@@ -129,12 +129,12 @@ def _stretch(system, a0: float, a1: float) -> kernel.Stretch:
     if not system.n_dof:
         z = np.zeros((1, 0))
         return kernel.Stretch(kernel.full_rows(z), kernel.full_rows(z), *kernel.unit_factor(z),
-                              np.zeros(1, dtype=np.int64), 1.0, 1)
+                              np.zeros(1, dtype=np.int64), 1.0, 1, 0.0)
     A_t = system.K + a0 * system.M + a1 * system.C
     chol = scipy.linalg.cholesky_banded(system.banded(A_t), lower=True)
     return kernel.Stretch(kernel.full_rows(system.banded(system.M)), kernel.full_rows(system.banded(system.C)),
                           *kernel.unit_factor(chol), np.ascontiguousarray(system.rail_u, dtype=np.int64),
-                          float(system.element_length), int(system.n_elements))
+                          float(system.element_length), int(system.n_elements), float(system.phi))
 
 
 def _window(model: Model, k0: np.ndarray, k_stop: int, hold_front: bool, system) -> kernel.Window:
@@ -380,7 +380,7 @@ def _rebuild(model: Model, a0: float, a1: float) -> kernel.Rebuild:
     values = supports_at(t, np.arange(t.n_bays + 1))
     par = np.ascontiguousarray(np.stack([values[key] for key in SUPPORT_KEYS], axis=1))
     h = t.sleeper_spacing / t.elements_per_bay
-    Ke, Me = rail_element_matrices(t.rail_bending_stiffness, t.rail_mass, h)
+    Ke, Me = rail_matrices(t, h)
     own = np.zeros(model.window.last_bay + 1, dtype=np.int64)
     for a, b in model.nonuniform:
         own[max(a, 0):b + 1] = 1

@@ -68,8 +68,9 @@ __all__ = ["Scheme", "Stretch", "Window", "Motion", "Columns", "Vehicles", "Whee
 #: ``x = x_start + speed t + accel t^2 / 2``; ``max_disp`` is the runaway bound (m).
 Scheme = namedtuple("Scheme", "dt gamma a0 a1 a2 a3 a4 a5 x_start speed accel max_disp")
 #: The modelled track: M and C by rows (:func:`full_rows`), the factor of ``A_t``
-#: (:func:`unit_factor`), the first DOF of each rail node, element length (m) and count.
-Stretch = namedtuple("Stretch", "RM RC fwd bwd s2inv node_dof h n_el")
+#: (:func:`unit_factor`), the first DOF of each rail node, element length (m) and count, and
+#: the rail elements' shear factor ``phi`` (0: Euler–Bernoulli, high-frequency.md s.8).
+Stretch = namedtuple("Stretch", "RM RC fwd bwd s2inv node_dof h n_el phi")
 #: Where the stretch stands: its first bay ``k0[0]`` (changed in place), elements per bay,
 #: its bays and the line's, bay length and front margin (m), the first bay at which the loop
 #: stops (its matrices change there), sleepers whose supports act, DOFs per bay.
@@ -84,7 +85,7 @@ Columns = namedtuple("Columns", "ring span tag")
 #: The train: M, C, ``A_v^-1``, ``f0`` (removes the static contact forces), each wheelset's DOF
 #: and ``H = A_v^-1 E``.
 Vehicles = namedtuple("Vehicles", "M C Ainv f0 wheel_dof H")
-#: Each wheelset's distance behind the leading one (m), and this step's Hermite vector,
+#: Each wheelset's distance behind the leading one (m), and this step's shape vector,
 #: element and ring slots on the stretch.
 Wheels = namedtuple("Wheels", "lags Ns el slot")
 #: The contact law (mode 0 linear with stiffness ``kh``, 1 Hertz, 2 prescribed forces), static
@@ -114,7 +115,7 @@ Summary = namedtuple("Summary", "n_settle values centre_rows counts wheel_loss")
 #: k_first``): vehicle outputs ``P y`` (+ ``y0``: displacements ``d``, accelerations ``a``),
 #: contact forces; and the car body acceleration at ``comfort_rows`` of every step.
 Kept = namedtuple("Kept", "every k_first P y0 d a lam comfort_rows comfort")
-#: Rail points: the line's element, Hermite vector, ``u_g``, the deck each is on (first and
+#: Rail points: the line's element, shape vector, ``u_g``, the deck each is on (first and
 #: last element, -1 none), the largest displacement after settle (state), the chunk's rows.
 RailPoints = namedtuple("RailPoints", "elem N ug deck peak out")
 #: Bridge points: the line's element, Hermite vector, the deck DOFs' offsets from ``u`` at the
@@ -597,18 +598,29 @@ def rebuild_stretch(rb, st, win):
 
 
 @numba.njit(**_PART)
-def locate(x, h, n_el, N):
-    """The element holding ``x`` (clamped to the stretch) and its Hermite vector, into ``N``."""
+def locate(x, h, phi, n_el, N):
+    """The element holding ``x`` (clamped to the stretch) and its displacement shape vector,
+    into ``N``: Hermite for ``phi = 0``, else the Timoshenko element's
+    (``railvti.track.rail_shape``)."""
     e = math.floor(x / h)
     if e < 0:
         e = 0
     if e > n_el - 1:
         e = n_el - 1
     t = (x - e * h) / h
-    N[0] = 1.0 - 3.0 * t * t + 2.0 * t * t * t
-    N[1] = h * (t - 2.0 * t * t + t * t * t)
-    N[2] = 3.0 * t * t - 2.0 * t * t * t
-    N[3] = h * (-t * t + t * t * t)
+    if phi == 0.0:
+        N[0] = 1.0 - 3.0 * t * t + 2.0 * t * t * t
+        N[1] = h * (t - 2.0 * t * t + t * t * t)
+        N[2] = 3.0 * t * t - 2.0 * t * t * t
+        N[3] = h * (-t * t + t * t * t)
+    else:
+        mu = 1.0 / (1.0 + phi)
+        t2 = t * t
+        t3 = t2 * t
+        N[0] = mu * (2.0 * t3 - 3.0 * t2 - phi * t + 1.0 + phi)
+        N[1] = mu * h * (t3 - (2.0 + 0.5 * phi) * t2 + (1.0 + 0.5 * phi) * t)
+        N[2] = mu * (-2.0 * t3 + 3.0 * t2 + phi * t)
+        N[3] = mu * h * (t3 - (1.0 - 0.5 * phi) * t2 - 0.5 * phi * t)
     return e
 
 
@@ -622,7 +634,7 @@ def wheels_on_stretch(xl, st, win, wh, cols, counts, base):
     xw0 = win.k0[0] * win.ls
     R = cols.tag.shape[1]
     for s in range(wh.lags.shape[0]):
-        e = locate(xl - wh.lags[s] - xw0, st.h, st.n_el, wh.Ns[s])
+        e = locate(xl - wh.lags[s] - xw0, st.h, st.phi, st.n_el, wh.Ns[s])
         wh.el[s] = e
         for m in range(2):
             node = e + m

@@ -511,8 +511,15 @@ class Track(_Params):
     bridges: Annotated[tuple[Bridge, ...], BeforeValidator(_to_tuple)] = ()
     random: Annotated[tuple[RandomField, ...], BeforeValidator(_to_tuple)] = ()
     supports_file: str | None = None
+    rail_beam: Literal["euler-bernoulli", "timoshenko"] = "euler-bernoulli"
+    rail_shear_modulus: Positive | None = None
+    rail_area: Positive | None = None
+    rail_shear_coefficient: Positive | None = None
+    rail_young_modulus: Positive = 2.1e11
 
     DSM_KEYS: ClassVar[tuple[str, ...]] = ("sleeper_spacing", "rail_bending_stiffness", "rail_mass", *SUPPORT_KEYS)
+    #: The keys a Timoshenko rail needs (high-frequency.md s.8).
+    TIMOSHENKO_KEYS: ClassVar[tuple[str, ...]] = ("rail_shear_modulus", "rail_area", "rail_shear_coefficient")
 
     @property
     def n_bays(self) -> int:
@@ -986,6 +993,7 @@ def _semantic_problems(s: Scenario) -> list[tuple[str, str]]:
     measured profiles' coverage) run only on what no earlier check found a problem in.
     """
     out = _vehicles_problems(s.vehicles)
+    out += _rail_beam_problems(s.track)
     out += _track_problems(s, earlier=bool(out))
     out += _line_problems(s)
     out += _support_problems(s.track)
@@ -1120,6 +1128,15 @@ def _track_problems(s: Scenario, earlier: bool) -> list[tuple[str, str]]:
         if problem:
             out.append(("track.window", problem))
     return out
+
+
+def _rail_beam_problems(t: Track) -> list[tuple[str, str]]:
+    """A Timoshenko rail's keys (high-frequency.md s.8) are all given.  The Euler–Bernoulli
+    rail does not use them (a track may keep them, to compare the two beams by one key)."""
+    if t.model != "dsm" or t.rail_beam != "timoshenko":
+        return []
+    return [(f"track.{key}", 'required key is missing (rail_beam = "timoshenko")')
+            for key in Track.TIMOSHENKO_KEYS if getattr(t, key) is None]
 
 
 def _contact_problems(c: Contact) -> list[tuple[str, str]]:

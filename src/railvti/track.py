@@ -31,6 +31,11 @@ __all__ = [
     "void_statics",
     "line_elements",
     "rail_element_matrices",
+    "timoshenko_element_matrices",
+    "rail_matrices",
+    "rail_shape",
+    "rail_rotation_shape",
+    "rail_shear_factor",
     "StaticDeflection",
     "static_deflection",
     "Receptance",
@@ -81,6 +86,102 @@ def _hermite(e: np.ndarray, h: float) -> np.ndarray:
     """Hermite shape vectors, shape ``e.shape + (4,)``, at local coordinates ``e`` in [0, 1]."""
     e2, e3 = e * e, e * e * e
     return np.stack([1 - 3 * e2 + 2 * e3, h * (e - 2 * e2 + e3), 3 * e2 - 2 * e3, h * (e3 - e2)], axis=-1)
+
+
+def rail_shape(e: np.ndarray, h: float, phi: float = 0.0) -> np.ndarray:
+    """The rail element's displacement shape vectors, shape ``e.shape + (4,)``, at local
+    coordinates ``e`` in [0, 1]: the exact static (interdependent) interpolation of the
+    Timoshenko element (high-frequency.md s.8), ``w = N . [w_1, theta_1, w_2, theta_2]``
+    with ``theta`` the section's rotation; ``phi = 0`` gives the Hermite vectors.
+
+    Parameters
+    ----------
+    e : ndarray
+        Local coordinate ``(x - x_i) / h``.
+    h : float
+        Element length, m.
+    phi : float
+        ``12 E I / (kappa G A h^2)`` (:func:`rail_shear_factor`).
+    """
+    if phi == 0.0:
+        return _hermite(e, h)
+    mu = 1.0 / (1.0 + phi)
+    e2, e3 = e * e, e * e * e
+    return mu * np.stack([2 * e3 - 3 * e2 - phi * e + 1 + phi,
+                          h * (e3 - (2 + phi / 2) * e2 + (1 + phi / 2) * e),
+                          -2 * e3 + 3 * e2 + phi * e,
+                          h * (e3 - (1 - phi / 2) * e2 - phi / 2 * e)], axis=-1)
+
+
+def rail_rotation_shape(e: np.ndarray, h: float, phi: float = 0.0) -> np.ndarray:
+    """The section rotation's shape vectors of the element of :func:`rail_shape` (1/m, 1, 1/m, 1):
+    ``theta = N_theta . [w_1, theta_1, w_2, theta_2]`` (``phi = 0``: the Hermite slope)."""
+    mu = 1.0 / (1.0 + phi)
+    e2 = e * e
+    return mu * np.stack([6 / h * (e2 - e), 3 * e2 - (4 + phi) * e + 1 + phi, -6 / h * (e2 - e),
+                          3 * e2 - (2 - phi) * e], axis=-1)
+
+
+def timoshenko_element_matrices(EI: float, kGA: float, m: float, rho_I: float,
+                                h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Stiffness and consistent mass of the two-node Timoshenko element with the exact
+    static interpolation (:func:`rail_shape`, :func:`rail_rotation_shape`).
+
+    Parameters
+    ----------
+    EI : float
+        Bending stiffness, N m^2.
+    kGA : float
+        Shear stiffness ``kappa G A``, N.
+    m : float
+        Mass per length ``rho A``, kg/m.
+    rho_I : float
+        Rotary inertia per length ``rho I``, kg m.
+    h : float
+        Element length, m.
+
+    Returns
+    -------
+    Ke, Me : ndarray (4, 4)
+        For DOFs ``[w_1, theta_1, w_2, theta_2]``: ``Ke`` in closed form, ``Me = int (m N^T N +
+        rho_I N_theta^T N_theta) dx`` by 4-point Gauss quadrature (exact: the integrands are
+        polynomials of degree 6).  With ``kGA -> inf`` and ``rho_I = 0`` they are
+        :func:`rail_element_matrices`.
+    """
+    phi = 12.0 * EI / (kGA * h * h)
+    Ke = EI / (h**3 * (1 + phi)) * np.array([
+        [12, 6 * h, -12, 6 * h],
+        [6 * h, (4 + phi) * h**2, -6 * h, (2 - phi) * h**2],
+        [-12, -6 * h, 12, -6 * h],
+        [6 * h, (2 - phi) * h**2, -6 * h, (4 + phi) * h**2],
+    ])
+    g, wg = np.polynomial.legendre.leggauss(4)
+    e, wq = (g + 1) / 2, wg * h / 2
+    N, Nt = rail_shape(e, h, phi), rail_rotation_shape(e, h, phi)
+    Me = m * np.einsum("q,qi,qj->ij", wq, N, N) + rho_I * np.einsum("q,qi,qj->ij", wq, Nt, Nt)
+    return Ke, Me
+
+
+def rail_shear_factor(track: Track, h: float | None = None) -> float:
+    """``phi = 12 E I / (kappa G A h^2)`` of the track's rail elements (0 for the
+    Euler–Bernoulli rail), ``h`` (m) by default ``sleeper_spacing / elements_per_bay``."""
+    if track.rail_beam != "timoshenko" or track.model != "dsm":
+        return 0.0
+    h = track.sleeper_spacing / track.elements_per_bay if h is None else h
+    kGA = track.rail_shear_coefficient * track.rail_shear_modulus * track.rail_area
+    return 12.0 * track.rail_bending_stiffness / (kGA * h * h)
+
+
+def rail_matrices(track: Track, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Stiffness and consistent mass of one of the track's rail elements of length ``h``
+    (m): Hermite Euler–Bernoulli, or Timoshenko with ``rho = rail_mass / rail_area`` and
+    ``I = rail_bending_stiffness / rail_young_modulus``."""
+    EI, m = track.rail_bending_stiffness, track.rail_mass
+    if track.rail_beam != "timoshenko":
+        return rail_element_matrices(EI, m, h)
+    kGA = track.rail_shear_coefficient * track.rail_shear_modulus * track.rail_area
+    rho_I = m / track.rail_area * EI / track.rail_young_modulus
+    return timoshenko_element_matrices(EI, kGA, m, rho_I, h)
 
 
 @dataclass(frozen=True, eq=False)
@@ -190,6 +291,11 @@ class TrackSystem:
     def n_elements(self) -> int:
         """Number of rail elements."""
         return max(len(self.x_nodes) - 1, 0)
+
+    @property
+    def phi(self) -> float:
+        """The rail elements' shear factor ``12 E I / (kappa G A h^2)`` (0: Euler–Bernoulli)."""
+        return rail_shear_factor(self.track, self.element_length) if self.n_elements else 0.0
 
     # ----------------------------------------------------------------- matrices
 
@@ -308,7 +414,7 @@ class TrackSystem:
         h = self.element_length
         elem = np.clip(np.floor(x / h + 1e-9).astype(int), 0, self.n_elements - 1)
         e = (x - self.x_nodes[elem]) / h
-        return self._element_dofs()[elem], _hermite(e, h)
+        return self._element_dofs()[elem], rail_shape(e, h, self.phi)
 
     def locate(self, x: float) -> tuple[int, np.ndarray, np.ndarray]:
         """The rail element containing ``x``, its DOFs and the Hermite shape vector there.
@@ -394,7 +500,7 @@ def line_elements(track: Track, x) -> tuple[np.ndarray, np.ndarray]:
     h = track.sleeper_spacing / track.elements_per_bay
     n_el = track.n_bays * track.elements_per_bay
     elem = np.clip(np.floor(x / h + 1e-9).astype(np.int64), 0, n_el - 1)
-    return elem, _hermite((x - elem * h) / h, h)
+    return elem, rail_shape((x - elem * h) / h, h, rail_shear_factor(track, h))
 
 
 def _triplets(dofs: np.ndarray, blocks: np.ndarray):
@@ -601,7 +707,7 @@ def build_track(track: Track, n_bays: int | None = None, first_bay: int = 0,
         for slot in range(n_slots):
             held += list(phi_next[~used[:, slot]] + slot)
 
-    Ke, Me = rail_element_matrices(track.rail_bending_stiffness, track.rail_mass, h)
+    Ke, Me = rail_matrices(track, h)
     edofs = np.stack([rail_u[:-1], rail_theta[:-1], rail_u[1:], rail_theta[1:]], axis=1)
     K_rail, M_rail = _csr(n_dof, [_triplets(edofs, Ke)]), _csr(n_dof, [_triplets(edofs, Me)])
 
@@ -1184,9 +1290,23 @@ def deck_frequencies(track: Track, n: int = 3, approach: float = 20.0) -> list[n
 
 
 def pinned_pinned_frequency(track: Track) -> float:
-    """Pinned–pinned frequency of an Euler–Bernoulli rail, ``(pi/l_s)^2 sqrt(EI/m_r) / (2 pi)``, Hz."""
-    return (math.pi / track.sleeper_spacing) ** 2 * math.sqrt(track.rail_bending_stiffness / track.rail_mass) \
-        / (2 * math.pi)
+    """Pinned–pinned frequency of the rail on rigid point supports, Hz: the first frequency of
+    one simply supported span ``l_s`` (high-frequency.md s.8).
+
+    Euler–Bernoulli: ``(pi/l_s)^2 sqrt(EI/m_r) / (2 pi)``.  Timoshenko: the lower root
+    ``omega^2`` of the span's frequency equation for the mode ``sin(k x)``, ``k = pi/l_s``,
+    ``m rho_I omega^4 - (m (EI k^2 + kGA) + rho_I kGA k^2) omega^2 + EI kGA k^4 = 0``
+    (``m = rail_mass``, ``rho_I = m I / A``, ``kGA = kappa G A``).
+    """
+    k = math.pi / track.sleeper_spacing
+    EI, m = track.rail_bending_stiffness, track.rail_mass
+    if track.rail_beam != "timoshenko":
+        return k * k * math.sqrt(EI / m) / (2 * math.pi)
+    kGA = track.rail_shear_coefficient * track.rail_shear_modulus * track.rail_area
+    rho_I = m / track.rail_area * EI / track.rail_young_modulus
+    b = m * (EI * k * k + kGA) + rho_I * kGA * k * k
+    c = EI * kGA * k**4
+    return math.sqrt(2 * c / (b + math.sqrt(b * b - 4 * m * rho_I * c))) / (2 * math.pi)
 
 
 @dataclass(frozen=True)
@@ -1205,7 +1325,9 @@ class Resonances:
         The peak of the mid-span point receptance where the rail bends in waves of length
         ``2 l_s`` with nodes at the sleepers, like a beam pinned at every sleeper.
     pinned_pinned_formula : float
-        ``(pi/l_s)^2 sqrt(EI/m_r) / (2 pi)``, for reference.
+        The simply supported span's frequency (:func:`pinned_pinned_frequency`:
+        ``(pi/l_s)^2 sqrt(EI/m_r) / (2 pi)`` for the Euler–Bernoulli rail, the Timoshenko
+        span's frequency equation for the Timoshenko rail), for reference.
     midspan_antiresonance : float or None
         The dip of the mid-span point receptance just below its pinned–pinned peak (the
         nearest mid-span minimum below ``pinned_pinned``).
@@ -1251,7 +1373,9 @@ def track_resonances(track_or_system, x_sleeper: float | None = None, fmin: floa
     frequencies in ``[fmin, fmax]`` Hz; each extremum is then refined (to 1e-7 in ln f)
     by direct solves.  The pinned–pinned resonance is the mid-span peak at which the
     mid-span receptance most exceeds the one above the sleeper; the sleeper peaks below
-    0.8 of it are the full-track and the sleeper/ballast resonance.  See
+    0.8 of it are the full-track and the sleeper/ballast resonance.  Where several mid-span
+    peaks exceed the sleeper's receptance (a band to 5 kHz may hold the second
+    pinned–pinned mode), the one nearest the span formula's frequency is taken.  See
     :class:`Resonances` for the physics of each.
 
     Returns
@@ -1270,7 +1394,13 @@ def track_resonances(track_or_system, x_sleeper: float | None = None, fmin: floa
     mag_s, mag_m = np.abs(r_s.rail), np.abs(r_m.rail)
 
     ratio = mag_m / mag_s
-    pp = max(_extrema(system, xm, freqs, mag_m, +1.0), key=lambda f: np.interp(f, freqs, ratio), default=None)
+    peaks = _extrema(system, xm, freqs, mag_m, +1.0)
+    f_pp = pinned_pinned_frequency(t)
+    above = [f for f in peaks if np.interp(f, freqs, ratio) > 1.0]  # the mid-span moves more than the sleeper
+    if above:  # the one nearest the span's frequency (a wide band may hold the second pinned-pinned mode too)
+        pp = min(above, key=lambda f: abs(math.log(f / f_pp)))
+    else:
+        pp = max(peaks, key=lambda f: np.interp(f, freqs, ratio), default=None)
     below = [f for f in _extrema(system, xs, freqs, mag_s, +1.0) if pp is None or f < 0.8 * pp]
     full = below[0] if below else None
     has_masses = t.sleeper_mass > 0 or t.ballast_mass > 0
@@ -1281,4 +1411,4 @@ def track_resonances(track_or_system, x_sleeper: float | None = None, fmin: floa
     dip_s = None
     if pp is not None:
         dip_s = next((f for f in _extrema(system, xs, freqs, mag_s, -1.0) if f > pp), None)
-    return Resonances(full, sb, pp, pinned_pinned_frequency(t), dip_m, dip_s, xs, float(xm))
+    return Resonances(full, sb, pp, f_pp, dip_m, dip_s, xs, float(xm))
