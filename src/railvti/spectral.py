@@ -212,19 +212,42 @@ def _dynamic_stiffness(track, k: np.ndarray, Omega: np.ndarray) -> np.ndarray:
     ballast = ksb + kbs + kbb - mb * Omega**2
     sleeper = kp + ksb - ms * Omega**2 - ksb**2 / ballast
     EI, m = track.rail_bending_stiffness, track.rail_mass
-    rail = EI * k**4 - m * Omega**2 + iO * (track.rail_damping_alpha * m + track.rail_damping_beta * EI * k**4)
+    if track.rail_beam == "timoshenko":
+        rail = _timoshenko_rail_stiffness(track, k, Omega)
+    else:
+        rail = EI * k**4 - m * Omega**2 + iO * (track.rail_damping_alpha * m + track.rail_damping_beta * EI * k**4)
     return rail + kp - kp**2 / sleeper
 
 
+def _timoshenko_rail_stiffness(track, k: np.ndarray, Omega: np.ndarray) -> np.ndarray:
+    """The Timoshenko rail's dynamic stiffness per length for ``e^{i(k x + Omega t)}`` (N/m^2):
+    the section rotation eliminated, ``kGA k^2 - (kGA k)^2 / (kGA + X) - m W = kGA k^2 X /
+    (kGA + X) - m W``, ``X = EI k^2 - rho_I W``, with ``W = Omega^2 - i Omega alpha`` and
+    ``EI``, ``kGA`` times ``1 + i Omega beta`` (the rail's Rayleigh damping); with ``kGA ->
+    inf`` and ``rho_I = 0`` it is ``EI k^4 - m W``."""
+    EI, m = track.rail_bending_stiffness, track.rail_mass
+    s = 1.0 + 1j * Omega * track.rail_damping_beta
+    W = Omega**2 - 1j * Omega * track.rail_damping_alpha
+    kGA = track.rail_shear_coefficient * track.rail_shear_modulus * track.rail_area * s
+    rho_I = m / track.rail_area * EI / track.rail_young_modulus
+    X = EI * s * k**2 - rho_I * W
+    return kGA * k**2 * X / (kGA + X) - m * W
+
+
 #: Wavenumbers of the moving-load receptance's integral (rad/m): steps DK_DENSE up to
-#: K_DENSE, DK_COARSE on to K_MAX (the integrand falls as 1 / (EI k^4)).
+#: K_DENSE, DK_COARSE on to K_MAX (the integrand falls as 1 / (EI k^4)); a Timoshenko rail's
+#: falls as 1 / (kappa G A k^2) only, and its grid goes on in steps DK_SHEAR to K_MAX_SHEAR
+#: (what it leaves out, ``1 / (pi kappa G A K_MAX_SHEAR)``, is 3e-12 m/N on a 60E1 rail).
 K_DENSE, K_MAX = 12.0, 80.0
 DK_DENSE, DK_COARSE = 2.5e-3, 2e-2
+K_MAX_SHEAR, DK_SHEAR = 400.0, 5e-2
 
 
-def _wavenumbers() -> tuple[np.ndarray, np.ndarray]:
-    """The wavenumber grid and its trapezoid weights."""
+def _wavenumbers(shear: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """The wavenumber grid and its trapezoid weights (``shear``: the Timoshenko rail's)."""
     half = np.concatenate([np.arange(0.0, K_DENSE, DK_DENSE), np.arange(K_DENSE, K_MAX + DK_COARSE / 2, DK_COARSE)])
+    if shear:
+        half = np.concatenate([half, np.arange(half[-1] + DK_SHEAR, K_MAX_SHEAR + DK_SHEAR / 2, DK_SHEAR)])
     k = np.concatenate([-half[:0:-1], half])
     weights = np.zeros_like(k)
     dk = np.diff(k)
@@ -245,7 +268,7 @@ def moving_receptance(track, lags, f: np.ndarray, speed: float) -> np.ndarray:
     elements a bay; one element makes the DSM's rail 0.5 % stiffer): tests/test_spectral.py.
     """
     lags = np.asarray(lags, dtype=float)
-    k, weights = _wavenumbers()
+    k, weights = _wavenumbers(track.rail_beam == "timoshenko")
     w = 2 * np.pi * np.asarray(f, dtype=float)
     xi = lags[None, :] - lags[:, None]                  # wheel r relative to wheel s: lag_s - lag_r
     seps, inverse = np.unique(np.round(xi.ravel(), 9), return_inverse=True)
