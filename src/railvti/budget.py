@@ -22,7 +22,8 @@ from .scenario import Scenario, ScenarioError
 from .window import TrackWindow, choose_window
 
 __all__ = ["MAX_STEPS", "Estimate", "estimate", "step_seconds", "budget_problems", "check_budget", "BudgetError",
-           "available_memory", "format_bytes", "format_seconds"]
+           "available_memory", "format_bytes", "format_seconds", "FREQUENCY_TOLERANCE", "step_frequency",
+           "resolution_lines"]
 
 #: The most steps a run may take.
 MAX_STEPS = 10**9
@@ -266,3 +267,42 @@ def check_budget(scenario: Scenario, path=None) -> Estimate | None:
     if problems:
         raise BudgetError(scenario.name or "scenario", problems)
     return None
+
+
+#: The frequency error :func:`resolution_lines` resolves to: 1 %.
+FREQUENCY_TOLERANCE = 0.01
+
+
+def step_frequency(time_step: float, newmark_beta: float = 0.25, tolerance: float = FREQUENCY_TOLERANCE) -> float:
+    """The highest frequency (Hz) whose period Newmark's scheme (``gamma = 1/2``) keeps within
+    ``tolerance``: its frequency error is ``(beta / 2 - 1/24) (omega dt)^2`` for small steps
+    (``(omega dt)^2 / 12`` for the average acceleration, ``beta = 1/4``); inf where the
+    scheme's error is of higher order (``beta = 1/12``)."""
+    c = newmark_beta / 2.0 - 1.0 / 24.0
+    if c <= 0:
+        return float("inf")
+    return (tolerance / c) ** 0.5 / (2.0 * 3.141592653589793 * time_step)
+
+
+def resolution_lines(scenario: Scenario) -> list[str]:
+    """What a run's time step and rail mesh resolve (docs/track.md, "Choosing elements_per_bay
+    and dt for a frequency range"): the highest frequency the step keeps within 1 %, and
+    where the mesh puts the rail's pinned–pinned mode against the span's frequency; with a
+    hint when the step does not resolve that mode."""
+    r, t = scenario.run, scenario.track
+    f_dt = step_frequency(r.time_step, r.newmark_beta)
+    lines = [f"resolution: dt {r.time_step:g} s keeps modes up to {f_dt:.4g} Hz within "
+             f"{100 * FREQUENCY_TOLERANCE:g} % of their frequency (Newmark's period error)"]
+    if t.model != "dsm":
+        return lines
+    from .rail import pinned_pinned_frequency, span_mesh_frequency
+
+    f_pp, f_mesh = pinned_pinned_frequency(t), span_mesh_frequency(t)
+    beam = "Timoshenko" if t.rail_beam == "timoshenko" else "Euler-Bernoulli"
+    lines.append(f"  the rail mesh ({t.elements_per_bay} {beam} elements a bay) puts the pinned-pinned mode at "
+                 f"{f_mesh:.0f} Hz, {100 * (f_mesh / f_pp - 1):.2g} % above the span's {f_pp:.0f} Hz")
+    if f_pp > f_dt:
+        dt_pp = r.time_step * f_dt / f_pp
+        lines.append(f"  the step does not resolve the pinned-pinned mode: run.time_step <= {dt_pp:.2g} s does "
+                     "(where impacts or roughness excite it)")
+    return lines

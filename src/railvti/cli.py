@@ -159,12 +159,12 @@ def check(file: str | None, preset: str | None) -> None:
     """Validate a scenario FILE and print a summary (exit 0 valid, 2 invalid)."""
     file = _scenario_path(file, preset)
     scenario = _load(file)
-    from .budget import estimate
+    from .budget import estimate, resolution_lines
 
     est = estimate(scenario, in_memory=False)
     origins = _part_origins(file)
     for line in scenario_lines(scenario) + (["values from the library:"] + origins if origins else []) + \
-            _time_step_origin(file) + _estimate_lines(est):
+            _time_step_origin(file) + _estimate_lines(est) + resolution_lines(scenario):
         click.echo(line)
     _refuse(file, scenario, est)
     click.echo(f"{file}: valid")
