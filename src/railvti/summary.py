@@ -85,6 +85,18 @@ def _vehicle_lines(s: Scenario, i: int, v: Vehicle) -> list[str]:
     return lines
 
 
+def _rail_beam_lines(t) -> list[str]:
+    """The Timoshenko rail's section and its element's shear factor (nothing for the
+    Euler–Bernoulli rail, the default)."""
+    if t.rail_beam != "timoshenko":
+        return []
+    from .rail import rail_shear_factor
+
+    return [f"  rail: Timoshenko, kappa G A = {t.rail_shear_coefficient * t.rail_shear_modulus * t.rail_area:.4g} N "
+            f"(G {t.rail_shear_modulus:.4g} Pa, A {t.rail_area:.4g} m^2, kappa {t.rail_shear_coefficient:g}), "
+            f"E {t.rail_young_modulus:.4g} Pa; phi = 12 EI / (kappa G A h^2) = {rail_shear_factor(t):.3g}"]
+
+
 def _track_lines(s: Scenario) -> list[str]:
     """The track: DSM (bays, the window, sections, voids, decks with their frequencies) or
     rigid."""
@@ -98,6 +110,7 @@ def _track_lines(s: Scenario) -> list[str]:
         f"{t.elements_per_bay} rail elements per bay), ballast shear {t.ballast_shear_stiffness:.4g} N/m",
         f"  track.window = {t.window!r}: {choose_window(t, s.wheelset_lags).describe()}",
     ]
+    lines += _rail_beam_lines(t)
     for k, sec in enumerate(t.sections):
         lo, hi = sec.reach
         changes = ", ".join(f"{key} {getattr(t, key):.4g} -> {value:.4g}" for key, value in sec.changes.items())
