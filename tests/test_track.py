@@ -482,7 +482,7 @@ def test_cli_receptance(tmp_path):
     assert "ballast_abs_m_per_n" in header and "rail_midspan_abs_m_per_n" in header
     data = np.loadtxt(csv, delimiter=",", skiprows=1)
     assert data.shape == (80, len(header))
-    assert data[0, 0] == pytest.approx(5.0) and data[-1, 0] == pytest.approx(3000.0)
+    assert data[0, 0] == pytest.approx(10.0) and data[-1, 0] == pytest.approx(5000.0)  # high-frequency.md s.10
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     r = invoke("receptance", EXAMPLE, "--n", 20, "--at", "60.1", "-o", csv)
     assert r.exit_code == 0 and "rail_at_x_abs_m_per_n" in csv.read_text().splitlines()[0]

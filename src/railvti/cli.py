@@ -626,8 +626,9 @@ def static(file: str, loads: tuple[str, ...], at: float | None, self_weight: boo
 @click.option("--at", "at", default="sleeper", show_default=True, metavar="sleeper|midspan|X",
               help="Force point for the sleeper/ballast columns: above the sleeper nearest the track middle, "
                    "the mid-span after it, or x = X m (then also a rail column at X).")
-@click.option("--fmin", type=click.FloatRange(min=0, min_open=True), default=5.0, show_default=True, help="Hz")
-@click.option("--fmax", type=click.FloatRange(min=0, min_open=True), default=3000.0, show_default=True, help="Hz")
+@click.option("--fmin", type=click.FloatRange(min=0, min_open=True), default=10.0, show_default=True, help="Hz")
+@click.option("--fmax", type=click.FloatRange(min=0, min_open=True), default=5000.0, show_default=True,
+              help="Hz (the band of high-frequency.md s.10: it holds the pinned-pinned mode of either rail beam)")
 @click.option("--n", "n", type=click.IntRange(min=3), default=400, show_default=True,
               help="Number of log-spaced frequencies.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), callback=_output_path,
