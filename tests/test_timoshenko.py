@@ -303,3 +303,35 @@ def test_smeared_timoshenko_track_at_rest_is_the_dsm():
     a, b = moving_receptance(track, [0.0, 2.5], f, 0.0), track_receptance(track, [0.0, 2.5], f)
     np.testing.assert_allclose(np.abs(a[:, 0, 0]), np.abs(b[:, 0, 0]), rtol=0.015)
     assert np.all(np.abs(a - b) <= 0.02 * np.abs(b[:, :1, :1]))
+
+
+# --------------------------------------------------------------------------- what check says a run resolves
+
+
+@pytest.mark.parametrize("dt", [1e-5, 5e-5, 1e-3])
+def test_step_frequency_is_where_newmark_lowers_a_mode_by_one_percent(dt):
+    """The average-acceleration scheme's exact discrete frequency of an undamped mode is
+    ``(2 / dt) arctan(omega dt / 2)``: at the limit check prints it is 1 % low, to the
+    small-step formula's own error (the series' next term, ``(omega dt / 2)^4 / 5 = 1.8e-4``)."""
+    from railvti.budget import step_frequency
+
+    f = step_frequency(dt, 0.25)
+    w = 2 * math.pi * f
+    assert (2 / dt) * math.atan(w * dt / 2) / w == pytest.approx(0.99, abs=2e-4)
+
+
+def test_check_prints_what_the_step_and_the_mesh_resolve(tmp_path):
+    d = railvti.load_scenario(preset_path("wheel-flat-timoshenko")).to_dict()
+    path = tmp_path / "t.toml"
+    path.write_text(railvti.scenario_from_dict(d).to_toml())
+    r = CliRunner().invoke(main, ["check", str(path)])
+    assert r.exit_code == 0, r.output
+    assert "dt 2e-05 s keeps modes up to 2757 Hz within 1 %" in r.output
+    mesh = lowest_on_rigid_supports(rigid_support_track("timoshenko", 8))
+    assert f"8 Timoshenko elements a bay) puts the pinned-pinned mode at {mesh:.0f} Hz" in r.output
+    assert f"the span's {span_frequency('timoshenko'):.0f} Hz" in r.output
+    assert "does not resolve" not in r.output
+    d["run"]["time_step"] = 1e-4
+    path.write_text(railvti.scenario_from_dict(d).to_toml())
+    r = CliRunner().invoke(main, ["check", str(path)])
+    assert "the step does not resolve the pinned-pinned mode: run.time_step <= 5.1e-05 s" in r.output
