@@ -87,8 +87,8 @@ def main(argv: list[str] | None = None) -> None:
               f"{r['span_formula_hz']:.1f}, mesh {r['span_mesh_hz']:.1f}), anti-resonances "
               f"{r['midspan_antiresonance_hz']:.1f} (mid-span) / {r['sleeper_antiresonance_hz']:.1f} Hz (sleeper)")
     eb, ti = rows
-    print(f"the Timoshenko rail's pinned-pinned frequency is {100 * (ti['pinned_pinned_hz'] / eb['pinned_pinned_hz'] - 1):+.1f} % "
-          "of the Euler-Bernoulli rail's")
+    change = 100 * (ti["pinned_pinned_hz"] / eb["pinned_pinned_hz"] - 1)
+    print(f"the Timoshenko rail's pinned-pinned frequency is {change:+.1f} % of the Euler-Bernoulli rail's")
     print(f"figure and table: {png}, {csv}")
 
 

@@ -70,7 +70,8 @@ def main(argv: list[str] | None = None) -> None:
         for beam in BEAMS:
             res = runs[v, beam] = _run(case(base, v, beam, end))
             tag = "eb" if beam == "euler-bernoulli" else "timoshenko"
-            row.update({f"peak_force_{tag}_kN": res["force"].max() / 1e3, f"min_force_{tag}_kN": res["force"].min() / 1e3,
+            row.update({f"peak_force_{tag}_kN": res["force"].max() / 1e3,
+                        f"min_force_{tag}_kN": res["force"].min() / 1e3,
                         f"time_out_of_contact_{tag}_ms": 1e3 * res["loss"] * time_step(v)})
         row["peak_change_percent"] = 100 * (row["peak_force_timoshenko_kN"] / row["peak_force_eb_kN"] - 1)
         rows.append(row)

@@ -162,7 +162,8 @@ def test_pinned_pinned_converges_to_the_span_frequency(beam_kind, rate, error_32
     above, at the element's rate (Hermite: curvature linear in an element, error h^4; the
     exact-static Timoshenko element: shear strain constant in an element, error h^2)."""
     exact = span_frequency(beam_kind)
-    err = np.array([lowest_on_rigid_supports(rigid_support_track(beam_kind, epb)) / exact - 1 for epb in (4, 8, 16, 32)])
+    err = np.array([lowest_on_rigid_supports(rigid_support_track(beam_kind, epb)) / exact - 1
+                    for epb in (4, 8, 16, 32)])
     assert np.all(err > 0)
     observed = np.log2(err[:-1] / err[1:])
     np.testing.assert_allclose(observed, rate, atol=0.1)

@@ -335,7 +335,7 @@ class Outputs:
     ``P`` (``n_rows x n_vehicle_dofs``) gives car body displacements at the output points,
     car body centres, bogie bounce and pitch, modal coordinates and wheelset displacements;
     ``index[name]`` is the row range of each block.  Rail point ``p`` lies in element
-    ``rail_element[p]`` of the whole line with Hermite vector ``rail_N[p]`` there, and
+    ``rail_element[p]`` of the whole line with shape vector ``rail_N[p]`` there, and
     ``rail_self_weight[p]`` is ``u_g`` there (m).  Bridge point ``q`` lies in the line's
     element ``bridge_element[q]``; its deck DOFs are those of ``u`` at the element's nodes
     plus ``bridge_offsets[q]``, its deck's supports the line nodes ``bridge_supports[q]``, and

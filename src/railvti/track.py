@@ -260,7 +260,8 @@ class TrackSystem:
     # ----------------------------------------------------------------- points on the rail
 
     def shape_functions(self, x) -> tuple[np.ndarray, np.ndarray]:
-        """DOFs and Hermite shape vectors at rail positions ``x`` (vectorised :meth:`locate`).
+        """DOFs and the rail element's shape vectors at rail positions ``x`` (vectorised
+        :meth:`locate`; Hermite, or the Timoshenko element's: :func:`railvti.rail.rail_shape`).
 
         Parameters
         ----------
@@ -286,7 +287,7 @@ class TrackSystem:
         return self._element_dofs()[elem], rail_shape(e, h, self.phi)
 
     def locate(self, x: float) -> tuple[int, np.ndarray, np.ndarray]:
-        """The rail element containing ``x``, its DOFs and the Hermite shape vector there.
+        """The rail element containing ``x``, its DOFs and the element's shape vector there.
 
         A point on a node belongs to the element on its right, the last node to the last
         element.  For the rigid track the element is 0 and ``dofs``, ``N`` are empty.
@@ -303,7 +304,7 @@ class TrackSystem:
             ``[u_i, theta_i, u_(i+1), theta_(i+1)]``.
         N : ndarray (4,)
             ``[1 - 3e^2 + 2e^3, h(e - 2e^2 + e^3), 3e^2 - 2e^3, h(-e^2 + e^3)]``,
-            ``e = (x - x_i) / h``.
+            ``e = (x - x_i) / h`` (Hermite; the Timoshenko rail's: :func:`railvti.rail.rail_shape`).
 
         Raises
         ------
@@ -355,7 +356,7 @@ class TrackSystem:
 
 
 def line_elements(track: Track, x) -> tuple[np.ndarray, np.ndarray]:
-    """Rail element of the whole DSM line and Hermite shape vector at positions ``x`` (m).
+    """Rail element of the whole DSM line and its shape vector at positions ``x`` (m).
 
     The numbering of :meth:`TrackSystem.shape_functions` on the whole line, without
     assembling it (a line may be far longer than anything that can be assembled).
@@ -484,7 +485,8 @@ def build_track(track: Track, n_bays: int | None = None, first_bay: int = 0,
     Parameters
     ----------
     track : Track
-        ``model = "dsm"``: Hermite rail elements of length ``l_s / elements_per_bay``
+        ``model = "dsm"``: rail elements (Hermite, or Timoshenko: :mod:`railvti.rail`) of
+        length ``l_s / elements_per_bay``
         (consistent mass, optional Rayleigh damping ``alpha M_rail + beta K_rail``, free
         ends), rail pads ``(k_rs, c_rs)`` rail–sleeper, ballast ``(k_sb, c_sb)``
         sleeper–ballast, subgrade ``(k_bs, c_bs)`` ballast–ground, ballast shear
@@ -980,7 +982,7 @@ class StaticDeflection:
         return float(self.reactions.sum())
 
     def rail_at(self, x):
-        """Rail deflection at any ``x`` (m, scalar or array), from the Hermite interpolation."""
+        """Rail deflection at any ``x`` (m, scalar or array), from the rail element's interpolation."""
         return self.system.rail_displacement(self.U, x)
 
     def _peak(self) -> tuple[float, float]:
@@ -1120,7 +1122,7 @@ def receptance(track_or_system, x_force: float, frequencies) -> Receptance:
     """Receptance of the track to a harmonic vertical force on the rail at ``x_force``.
 
     Solves ``(K - w^2 M + i w C) U = F`` (banded complex LU) at each frequency, for a unit
-    force at ``x_force`` applied through the Hermite shape functions.
+    force at ``x_force`` applied through the rail element's shape functions.
 
     Parameters
     ----------
