@@ -335,4 +335,4 @@ def test_check_prints_what_the_step_and_the_mesh_resolve(tmp_path):
     d["run"]["time_step"] = 1e-4
     path.write_text(railvti.scenario_from_dict(d).to_toml())
     r = CliRunner().invoke(main, ["check", str(path)])
-    assert "the step does not resolve the pinned-pinned mode: run.time_step <= 5.1e-05 s" in r.output
+    assert "the step does not resolve the pinned-pinned mode: a step of 5.1e-05 s or less does" in r.output

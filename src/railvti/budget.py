@@ -303,6 +303,6 @@ def resolution_lines(scenario: Scenario) -> list[str]:
                  f"{f_mesh:.0f} Hz, {100 * (f_mesh / f_pp - 1):.2g} % above the span's {f_pp:.0f} Hz")
     if f_pp > f_dt:
         dt_pp = r.time_step * f_dt / f_pp
-        lines.append(f"  the step does not resolve the pinned-pinned mode: run.time_step <= {dt_pp:.2g} s does "
+        lines.append(f"  the step does not resolve the pinned-pinned mode: a step of {dt_pp:.2g} s or less does "
                      "(where impacts or roughness excite it)")
     return lines
