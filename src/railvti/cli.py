@@ -174,12 +174,12 @@ def check(file: str | None, preset: str | None, explicit: bool) -> None:
 
         click.echo(explicit_toml(scenario, file), nl=False)
         return
-    from .budget import estimate
+    from .budget import estimate, resolution_lines
 
     est = estimate(scenario, in_memory=False)
     origins = _part_origins(file)
     for line in scenario_lines(scenario) + (["values from the library:"] + origins if origins else []) + \
-            _default_origins(file) + _time_step_origin(file) + _estimate_lines(est):
+            _default_origins(file) + _time_step_origin(file) + _estimate_lines(est) + resolution_lines(scenario):
         click.echo(line)
     _refuse(file, scenario, est)
     click.echo(f"{file}: valid")
@@ -717,8 +717,9 @@ def static(file: str, loads: tuple[str, ...], at: float | None, self_weight: boo
 @click.option("--at", "at", default="sleeper", show_default=True, metavar="sleeper|midspan|X",
               help="Force point for the sleeper/ballast columns: above the sleeper nearest the track middle, "
                    "the mid-span after it, or x = X m (then also a rail column at X).")
-@click.option("--fmin", type=click.FloatRange(min=0, min_open=True), default=5.0, show_default=True, help="Hz")
-@click.option("--fmax", type=click.FloatRange(min=0, min_open=True), default=3000.0, show_default=True, help="Hz")
+@click.option("--fmin", type=click.FloatRange(min=0, min_open=True), default=10.0, show_default=True, help="Hz")
+@click.option("--fmax", type=click.FloatRange(min=0, min_open=True), default=5000.0, show_default=True,
+              help="Hz (the band of high-frequency.md s.10: it holds the pinned-pinned mode of either rail beam)")
 @click.option("--n", "n", type=click.IntRange(min=3), default=400, show_default=True,
               help="Number of log-spaced frequencies.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), callback=_output_path,
@@ -758,7 +759,8 @@ def receptance(file: str, at: str, fmin: float, fmax: float, n: int, output: str
              ("anti-resonance above sleeper", res.sleeper_antiresonance)]
     for name, f in lines:
         click.echo(f"  {name:<36} " + (f"{f:8.1f} Hz" if f is not None else "     not found"))
-    click.echo(f"  {'pinned-pinned, EB formula':<36} {res.pinned_pinned_formula:8.1f} Hz")
+    beam = "Timoshenko span" if system.track.rail_beam == "timoshenko" else "EB formula"
+    click.echo(f"  {'pinned-pinned, ' + beam:<36} {res.pinned_pinned_formula:8.1f} Hz")
     click.echo(f"  {'static flexibility above sleeper':<36} {abs(r_s.rail[0]):.4e} m/N at {fmin:g} Hz")
 
     if output:

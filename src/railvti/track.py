@@ -16,6 +16,8 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
+from .rail import (_hermite, pinned_pinned_frequency, rail_element_matrices, rail_matrices, rail_rotation_shape,
+                   rail_shape, rail_shear_factor, span_mesh_frequency, timoshenko_element_matrices)
 from .scenario import Track
 from .supports import SHEAR_KEYS as _SHEAR_KEYS
 from .supports import changed_sleepers, deterministic_at, line_supports
@@ -31,6 +33,11 @@ __all__ = [
     "void_statics",
     "line_elements",
     "rail_element_matrices",
+    "timoshenko_element_matrices",
+    "rail_matrices",
+    "rail_shape",
+    "rail_rotation_shape",
+    "rail_shear_factor",
     "StaticDeflection",
     "static_deflection",
     "Receptance",
@@ -39,48 +46,11 @@ __all__ = [
     "Resonances",
     "track_resonances",
     "pinned_pinned_frequency",
+    "span_mesh_frequency",
 ]
 
 # A point this close outside [0, rail length] (m) counts as on the rail (round-off).
 _X_TOL = 1e-9
-
-
-def rail_element_matrices(EI: float, m: float, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """Stiffness and consistent mass of one Hermite Euler–Bernoulli rail element.
-
-    Parameters
-    ----------
-    EI : float
-        Bending stiffness, N m^2.
-    m : float
-        Mass per length, kg/m.
-    h : float
-        Element length, m.
-
-    Returns
-    -------
-    Ke, Me : ndarray (4, 4)
-        In N/m (N, N m units per DOF pair) and kg, for DOFs ``[u_1, theta_1, u_2, theta_2]``.
-    """
-    Ke = EI / h**3 * np.array([
-        [12, 6 * h, -12, 6 * h],
-        [6 * h, 4 * h**2, -6 * h, 2 * h**2],
-        [-12, -6 * h, 12, -6 * h],
-        [6 * h, 2 * h**2, -6 * h, 4 * h**2],
-    ])
-    Me = m * h / 420 * np.array([
-        [156, 22 * h, 54, -13 * h],
-        [22 * h, 4 * h**2, 13 * h, -3 * h**2],
-        [54, 13 * h, 156, -22 * h],
-        [-13 * h, -3 * h**2, -22 * h, 4 * h**2],
-    ])
-    return Ke, Me
-
-
-def _hermite(e: np.ndarray, h: float) -> np.ndarray:
-    """Hermite shape vectors, shape ``e.shape + (4,)``, at local coordinates ``e`` in [0, 1]."""
-    e2, e3 = e * e, e * e * e
-    return np.stack([1 - 3 * e2 + 2 * e3, h * (e - 2 * e2 + e3), 3 * e2 - 2 * e3, h * (e3 - e2)], axis=-1)
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,6 +161,11 @@ class TrackSystem:
         """Number of rail elements."""
         return max(len(self.x_nodes) - 1, 0)
 
+    @property
+    def phi(self) -> float:
+        """The rail elements' shear factor ``12 E I / (kappa G A h^2)`` (0: Euler–Bernoulli)."""
+        return rail_shear_factor(self.track, self.element_length) if self.n_elements else 0.0
+
     # ----------------------------------------------------------------- matrices
 
     def banded(self, A) -> np.ndarray:
@@ -285,7 +260,8 @@ class TrackSystem:
     # ----------------------------------------------------------------- points on the rail
 
     def shape_functions(self, x) -> tuple[np.ndarray, np.ndarray]:
-        """DOFs and Hermite shape vectors at rail positions ``x`` (vectorised :meth:`locate`).
+        """DOFs and the rail element's shape vectors at rail positions ``x`` (vectorised
+        :meth:`locate`; Hermite, or the Timoshenko element's: :func:`railvti.rail.rail_shape`).
 
         Parameters
         ----------
@@ -308,10 +284,10 @@ class TrackSystem:
         h = self.element_length
         elem = np.clip(np.floor(x / h + 1e-9).astype(int), 0, self.n_elements - 1)
         e = (x - self.x_nodes[elem]) / h
-        return self._element_dofs()[elem], _hermite(e, h)
+        return self._element_dofs()[elem], rail_shape(e, h, self.phi)
 
     def locate(self, x: float) -> tuple[int, np.ndarray, np.ndarray]:
-        """The rail element containing ``x``, its DOFs and the Hermite shape vector there.
+        """The rail element containing ``x``, its DOFs and the element's shape vector there.
 
         A point on a node belongs to the element on its right, the last node to the last
         element.  For the rigid track the element is 0 and ``dofs``, ``N`` are empty.
@@ -328,7 +304,7 @@ class TrackSystem:
             ``[u_i, theta_i, u_(i+1), theta_(i+1)]``.
         N : ndarray (4,)
             ``[1 - 3e^2 + 2e^3, h(e - 2e^2 + e^3), 3e^2 - 2e^3, h(-e^2 + e^3)]``,
-            ``e = (x - x_i) / h``.
+            ``e = (x - x_i) / h`` (Hermite; the Timoshenko rail's: :func:`railvti.rail.rail_shape`).
 
         Raises
         ------
@@ -380,7 +356,7 @@ class TrackSystem:
 
 
 def line_elements(track: Track, x) -> tuple[np.ndarray, np.ndarray]:
-    """Rail element of the whole DSM line and Hermite shape vector at positions ``x`` (m).
+    """Rail element of the whole DSM line and its shape vector at positions ``x`` (m).
 
     The numbering of :meth:`TrackSystem.shape_functions` on the whole line, without
     assembling it (a line may be far longer than anything that can be assembled).
@@ -394,7 +370,7 @@ def line_elements(track: Track, x) -> tuple[np.ndarray, np.ndarray]:
     h = track.sleeper_spacing / track.elements_per_bay
     n_el = track.n_bays * track.elements_per_bay
     elem = np.clip(np.floor(x / h + 1e-9).astype(np.int64), 0, n_el - 1)
-    return elem, _hermite((x - elem * h) / h, h)
+    return elem, rail_shape((x - elem * h) / h, h, rail_shear_factor(track, h))
 
 
 def _triplets(dofs: np.ndarray, blocks: np.ndarray):
@@ -509,7 +485,8 @@ def build_track(track: Track, n_bays: int | None = None, first_bay: int = 0,
     Parameters
     ----------
     track : Track
-        ``model = "dsm"``: Hermite rail elements of length ``l_s / elements_per_bay``
+        ``model = "dsm"``: rail elements (Hermite, or Timoshenko: :mod:`railvti.rail`) of
+        length ``l_s / elements_per_bay``
         (consistent mass, optional Rayleigh damping ``alpha M_rail + beta K_rail``, free
         ends), rail pads ``(k_rs, c_rs)`` rail–sleeper, ballast ``(k_sb, c_sb)``
         sleeper–ballast, subgrade ``(k_bs, c_bs)`` ballast–ground, ballast shear
@@ -601,7 +578,7 @@ def build_track(track: Track, n_bays: int | None = None, first_bay: int = 0,
         for slot in range(n_slots):
             held += list(phi_next[~used[:, slot]] + slot)
 
-    Ke, Me = rail_element_matrices(track.rail_bending_stiffness, track.rail_mass, h)
+    Ke, Me = rail_matrices(track, h)
     edofs = np.stack([rail_u[:-1], rail_theta[:-1], rail_u[1:], rail_theta[1:]], axis=1)
     K_rail, M_rail = _csr(n_dof, [_triplets(edofs, Ke)]), _csr(n_dof, [_triplets(edofs, Me)])
 
@@ -1030,7 +1007,7 @@ class StaticDeflection:
         return float(self.reactions.sum())
 
     def rail_at(self, x):
-        """Rail deflection at any ``x`` (m, scalar or array), from the Hermite interpolation."""
+        """Rail deflection at any ``x`` (m, scalar or array), from the rail element's interpolation."""
         return self.system.rail_displacement(self.U, x)
 
     def _peak(self) -> tuple[float, float]:
@@ -1170,7 +1147,7 @@ def receptance(track_or_system, x_force: float, frequencies) -> Receptance:
     """Receptance of the track to a harmonic vertical force on the rail at ``x_force``.
 
     Solves ``(K - w^2 M + i w C) U = F`` (banded complex LU) at each frequency, for a unit
-    force at ``x_force`` applied through the Hermite shape functions.
+    force at ``x_force`` applied through the rail element's shape functions.
 
     Parameters
     ----------
@@ -1208,12 +1185,6 @@ def deck_frequencies(track: Track, n: int = 3, approach: float = 20.0) -> list[n
     return out
 
 
-def pinned_pinned_frequency(track: Track) -> float:
-    """Pinned–pinned frequency of an Euler–Bernoulli rail, ``(pi/l_s)^2 sqrt(EI/m_r) / (2 pi)``, Hz."""
-    return (math.pi / track.sleeper_spacing) ** 2 * math.sqrt(track.rail_bending_stiffness / track.rail_mass) \
-        / (2 * math.pi)
-
-
 @dataclass(frozen=True)
 class Resonances:
     """The characteristic frequencies of a ballasted track's receptance, Hz (None: not found).
@@ -1230,7 +1201,9 @@ class Resonances:
         The peak of the mid-span point receptance where the rail bends in waves of length
         ``2 l_s`` with nodes at the sleepers, like a beam pinned at every sleeper.
     pinned_pinned_formula : float
-        ``(pi/l_s)^2 sqrt(EI/m_r) / (2 pi)``, for reference.
+        The simply supported span's frequency (:func:`pinned_pinned_frequency`:
+        ``(pi/l_s)^2 sqrt(EI/m_r) / (2 pi)`` for the Euler–Bernoulli rail, the Timoshenko
+        span's frequency equation for the Timoshenko rail), for reference.
     midspan_antiresonance : float or None
         The dip of the mid-span point receptance just below its pinned–pinned peak (the
         nearest mid-span minimum below ``pinned_pinned``).
@@ -1276,7 +1249,9 @@ def track_resonances(track_or_system, x_sleeper: float | None = None, fmin: floa
     frequencies in ``[fmin, fmax]`` Hz; each extremum is then refined (to 1e-7 in ln f)
     by direct solves.  The pinned–pinned resonance is the mid-span peak at which the
     mid-span receptance most exceeds the one above the sleeper; the sleeper peaks below
-    0.8 of it are the full-track and the sleeper/ballast resonance.  See
+    0.8 of it are the full-track and the sleeper/ballast resonance.  Where several mid-span
+    peaks exceed the sleeper's receptance (a band to 5 kHz may hold the second
+    pinned–pinned mode), the one nearest the span formula's frequency is taken.  See
     :class:`Resonances` for the physics of each.
 
     Returns
@@ -1295,7 +1270,13 @@ def track_resonances(track_or_system, x_sleeper: float | None = None, fmin: floa
     mag_s, mag_m = np.abs(r_s.rail), np.abs(r_m.rail)
 
     ratio = mag_m / mag_s
-    pp = max(_extrema(system, xm, freqs, mag_m, +1.0), key=lambda f: np.interp(f, freqs, ratio), default=None)
+    peaks = _extrema(system, xm, freqs, mag_m, +1.0)
+    f_pp = pinned_pinned_frequency(t)
+    above = [f for f in peaks if np.interp(f, freqs, ratio) > 1.0]  # the mid-span moves more than the sleeper
+    if above:  # the one nearest the span's frequency (a wide band may hold the second pinned-pinned mode too)
+        pp = min(above, key=lambda f: abs(math.log(f / f_pp)))
+    else:
+        pp = max(peaks, key=lambda f: np.interp(f, freqs, ratio), default=None)
     below = [f for f in _extrema(system, xs, freqs, mag_s, +1.0) if pp is None or f < 0.8 * pp]
     full = below[0] if below else None
     has_masses = t.sleeper_mass > 0 or t.ballast_mass > 0
@@ -1306,4 +1287,4 @@ def track_resonances(track_or_system, x_sleeper: float | None = None, fmin: floa
     dip_s = None
     if pp is not None:
         dip_s = next((f for f in _extrema(system, xs, freqs, mag_s, -1.0) if f > pp), None)
-    return Resonances(full, sb, pp, pinned_pinned_frequency(t), dip_m, dip_s, xs, float(xm))
+    return Resonances(full, sb, pp, f_pp, dip_m, dip_s, xs, float(xm))
