@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["linear_stiffness", "hertz_force", "hertz_stiffness", "static_compression", "wheel_receptance",
-           "impact_force"]
+__all__ = ["linear_stiffness", "hertz_force", "hertz_stiffness", "static_compression", "patch_half_length",
+           "wheel_receptance", "impact_force"]
 
 
 def linear_stiffness(static_load, constant: float):
@@ -23,6 +23,14 @@ def linear_stiffness(static_load, constant: float):
 def static_compression(static_load, constant: float):
     """Hertz compression ``G P0^(2/3)`` (m) under the static wheel load P0 (N)."""
     return constant * np.cbrt(np.asarray(static_load, dtype=float)) ** 2
+
+
+def patch_half_length(static_load, constant: float, radius: float):
+    """Half-length ``a = sqrt(R delta_0)`` (m) of the static contact patch along the rail,
+    ``delta_0 = G P0^(2/3)`` the static Hertz compression (high-frequency.md s.9): the
+    contact of a cylinder of radius R (m) pressed ``delta_0`` into a flat rail, the 1-D
+    approximation of the contact filter."""
+    return np.sqrt(radius * static_compression(static_load, constant))
 
 
 def hertz_force(delta, constant: float):

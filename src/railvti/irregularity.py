@@ -15,7 +15,13 @@ scenario's ``[[irregularity]]`` items (``docs/scenario.md``) are summed by
   (extensions.md s.2);
 - ``psd``: harmonic superposition of a one-sided PSD (:func:`spectrum`), exactly the
   algorithm of scenario.md, so that a seed gives the same profile everywhere;
-- ``profile``: a measured CSV (x [m], r [m]) interpolated by a not-a-knot cubic spline.
+- ``profile``: a measured CSV (x [m], r [m]) interpolated by a not-a-knot cubic spline;
+- ``roughness``: short-wavelength rail roughness in one-third-octave bands
+  (:func:`roughness_components`, high-frequency.md s.9), the ISO 3095 limit built in.
+
+A profile can be seen through the contact patch (:meth:`Profile.through_patch`): the mean
+of ``r`` over ``x - a .. x + a``, which multiplies a harmonic of wavenumber k by
+``sin(k a) / (k a)``.
 
 Spatial angular frequency ``Omega`` is in rad/m; PSDs are one-sided in m^2/(rad/m).
 """
@@ -23,7 +29,7 @@ Spatial angular frequency ``Omega`` is in rad/m; PSDs are one-sided in m^2/(rad/
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
@@ -41,8 +47,17 @@ SPECTRA = (
     "china-ballastless",
 )
 
+#: Names of the built-in rail roughness spectra (``kind = "roughness"``).
+ROUGHNESS_SPECTRA = ("iso3095-limit",)
+
 __all__ = [
     "SPECTRA",
+    "ROUGHNESS_SPECTRA",
+    "ISO3095_LIMIT",
+    "third_octave_index",
+    "roughness_bands",
+    "roughness_components",
+    "patch_factor",
     "ProfileError",
     "spectrum",
     "spectrum_variance",
@@ -188,7 +203,109 @@ def psd_components(item: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return omega, amplitude, phase
 
 
-# --------------------------------------------------------------------------- cosine sums
+# --------------------------------------------------------------------------- rail roughness
+
+#: The ISO 3095 rail roughness limit spectrum: one-third-octave band centre wavelength (m)
+#: -> r.m.s. roughness level in the band, dB re 1 um.  ISO 3095:2013, 6.2.5, Figure 2 (the
+#: same as the TSI limit of EN 15610:2009, Annex B.9.2); docs/irregularity.md.
+ISO3095_LIMIT = {
+    0.4: 17.1, 0.315: 15.0, 0.25: 13.0, 0.2: 11.0, 0.16: 9.0, 0.125: 7.0, 0.1: 4.9, 0.08: 2.9, 0.063: 0.9,
+    0.05: -1.1, 0.04: -3.2, 0.0315: -5.0, 0.025: -5.6, 0.02: -6.2, 0.016: -6.8, 0.0125: -7.4, 0.01: -8.0,
+    0.008: -8.6, 0.0063: -9.2, 0.005: -9.8, 0.004: -10.4, 0.00315: -11.0,
+}
+#: Components per roughness band, evenly spaced in wavenumber (high-frequency.md s.9).
+ROUGHNESS_COMPONENTS = 4
+#: A wavelength is a band centre when it lies within this fraction of ``10^(k/10)`` m (the
+#: nominal series, 0.063 for 0.0631, is within 0.4 %).
+_CENTRE_TOLERANCE = 0.015
+
+
+def third_octave_index(wavelength: float) -> int | None:
+    """``k`` with ``wavelength`` the one-third-octave centre ``10^(k/10)`` m (nominal or exact,
+    to 1.5 %), or None if it is not a band centre."""
+    if not wavelength > 0:
+        return None
+    k = round(10.0 * math.log10(wavelength))
+    return k if abs(wavelength / 10.0 ** (k / 10.0) - 1.0) <= _CENTRE_TOLERANCE else None
+
+
+def roughness_bands(item: Any) -> tuple[list[tuple[float, float]], list[float]]:
+    """The bands of a ``roughness`` item: wavelength edges ``(lo, hi)`` (m) and levels (dB re
+    1 um), shortest band first.
+
+    A band of centre ``lambda_c`` spans ``lambda_c 2^(-1/6) .. lambda_c 2^(1/6)``, with
+    ``lambda_c = 10^(k/10)`` m the exact base-10 centre of the nominal one given (IEC
+    61260-1; ``2^(1/6)`` and ``10^(1/20)`` differ by 0.04 %).
+    """
+    if item.spectrum == "iso3095-limit":
+        pairs = list(ISO3095_LIMIT.items())
+    elif item.spectrum is not None:
+        raise ValueError(f"unknown roughness spectrum {item.spectrum!r}; known: {', '.join(ROUGHNESS_SPECTRA)}")
+    else:
+        pairs = list(zip(item.wavelengths, item.levels))
+    out = []
+    for lam, level in pairs:
+        k = third_octave_index(lam)
+        if k is None:
+            raise ValueError(f"{lam:g} m is not a one-third-octave band centre")
+        c = 10.0 ** (k / 10.0)
+        out.append(((c * 2.0 ** (-1.0 / 6.0), c * 2.0 ** (1.0 / 6.0)), float(level)))
+    out.sort()
+    return [b for b, _ in out], [lv for _, lv in out]
+
+
+def roughness_components(item: Any, per_band: int = ROUGHNESS_COMPONENTS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The harmonic components of a ``roughness`` item (high-frequency.md s.9).
+
+    Each band carries the mean square ``(1e-6 10^(L/20))^2`` m^2, split equally over
+    ``per_band`` components at the midpoints of ``per_band`` equal steps in wavenumber across
+    the band, with phases ``default_rng(seed).uniform(0, 2 pi)`` drawn band by band, shortest
+    band first.  Over a stretch ``X`` the cross terms of two components ``dOmega`` apart
+    are at most ``1 / (dOmega X)`` of their mean square: over 100 m or more the band's r.m.s.
+    is its level to 0.2 dB whatever the phases (docs/irregularity.md).
+
+    Returns
+    -------
+    omega, amplitude, phase : ndarray
+        rad/m, m, rad: ``r(x) = sum amplitude cos(omega x + phase)``.
+    """
+    bands, levels = roughness_bands(item)
+    rng = np.random.default_rng(item.seed)
+    omega, amp, phase = [], [], []
+    for (lo, hi), level in zip(bands, levels):
+        k_lo, k_hi = 2 * math.pi / hi, 2 * math.pi / lo
+        step = (k_hi - k_lo) / per_band
+        omega.append(k_lo + (np.arange(per_band) + 0.5) * step)
+        rms = 1e-6 * 10.0 ** (level / 20.0)
+        amp.append(np.full(per_band, rms * math.sqrt(2.0 / per_band)))
+        phase.append(rng.uniform(0, 2 * math.pi, per_band))
+    return np.concatenate(omega), np.concatenate(amp), np.concatenate(phase)
+
+
+def patch_factor(omega, half_length: float) -> np.ndarray:
+    """``sin(k a) / (k a)``: the mean over ``x - a .. x + a`` of a harmonic of wavenumber
+    ``k = omega`` (rad/m) against its value at x, ``a = half_length`` (m)."""
+    return np.sinc(np.asarray(omega, dtype=float) * half_length / math.pi)
+
+
+#: Gauss-Legendre points of the patch mean of the items that are not harmonic sums.
+PATCH_POINTS = 16
+
+
+def patch_mean(fn: Callable[[np.ndarray], np.ndarray], x, half_length: float) -> np.ndarray:
+    """``1 / (2 a) integral_{-a}^{a} fn(x + s) ds`` at each ``x`` (m), by Gauss-Legendre
+    quadrature with :data:`PATCH_POINTS` points (exact to rounding for a harmonic with
+    ``k a < 8``; a kink inside the patch, as at a dip's end, costs ``O(1 / PATCH_POINTS^2)``
+    of the jump in slope times ``a``); ``fn(x)`` itself for ``half_length = 0``."""
+    x = np.asarray(x, dtype=float)
+    if not half_length:
+        return fn(x)
+    t, w = np.polynomial.legendre.leggauss(PATCH_POINTS)
+    out = np.zeros(x.shape)
+    for ti, wi in zip(t, w):
+        out += 0.5 * wi * fn(x + half_length * ti)
+    return out
+
 
 # --------------------------------------------------------------------------- cosine sums
 
@@ -348,6 +465,10 @@ class Profile:
         All ``psd`` components together (rad/m, m, rad): ``sum amplitude cos(omega x + phase)``.
     measured : tuple
         The measured profiles: objects with ``file``, ``x_min``, ``x_max`` (m).
+    roughness : tuple of ndarray
+        All ``roughness`` components together, ``(omega, amplitude, phase)`` as above.
+    patch : float
+        Half-length ``a`` (m) of the contact patch the profile is seen through (0: none).
     """
 
     items: tuple = ()
@@ -355,6 +476,19 @@ class Profile:
     amplitude: np.ndarray = field(default_factory=lambda: np.zeros(0))
     phase: np.ndarray = field(default_factory=lambda: np.zeros(0))
     measured: tuple = ()
+    roughness: tuple = field(default_factory=lambda: (np.zeros(0), np.zeros(0), np.zeros(0)))
+    patch: float = 0.0
+
+    def through_patch(self, half_length: float) -> "Profile":
+        """The profile a wheel meets through a contact patch ``x - a .. x + a``, ``a =
+        half_length`` (m): its mean there (high-frequency.md s.9).  Harmonic components
+        (``psd``, ``roughness``) are scaled by :func:`patch_factor`; the other items are
+        averaged by Gauss-Legendre quadrature over the patch (:func:`patch_mean`)."""
+        if self.patch:
+            raise ValueError("the profile is already seen through a patch")
+        w, a, p = self.roughness
+        return replace(self, amplitude=_frozen(self.amplitude * patch_factor(self.omega, half_length)),
+                       roughness=(w, _frozen(a * patch_factor(w, half_length)), p), patch=float(half_length))
 
     @property
     def psd_items(self) -> tuple:
@@ -368,6 +502,16 @@ class Profile:
         return self.omega, self.amplitude * self.omega, self.phase + math.pi / 2
 
     def _shapes(self, x, derivative):
+        """The items evaluated where asked: all but the ``psd`` ones."""
+        out = patch_mean(lambda xs: self._local(xs, derivative), x, self.patch)
+        if self.roughness[0].size:
+            w, a, p = self.roughness
+            if derivative:
+                a, p = a * w, p + math.pi / 2
+            out += _cos_sum(w, a, p, x)
+        return out
+
+    def _local(self, x, derivative):
         out = np.zeros(np.shape(x))
         for item in self.items:
             shape = _SHAPES.get(item.kind)
@@ -519,7 +663,7 @@ def build_profile(items: Iterable) -> Profile:
         If a measured profile cannot be read (the message names the file and the line).
     """
     items = tuple(items)
-    omegas, amps, phases, measured = [], [], [], []
+    omegas, amps, phases, measured, rough = [], [], [], [], []
     for item in items:
         kind = getattr(item, "kind", None)
         if kind == "psd":
@@ -527,6 +671,8 @@ def build_profile(items: Iterable) -> Profile:
             omegas.append(w)
             amps.append(a)
             phases.append(p)
+        elif kind == "roughness":
+            rough.append(roughness_components(item))
         elif kind == "profile":
             from scipy.interpolate import CubicSpline
 
@@ -540,4 +686,4 @@ def build_profile(items: Iterable) -> Profile:
         return _frozen(np.concatenate(parts) if parts else np.zeros(0))
 
     return Profile(items=items, omega=cat(omegas), amplitude=cat(amps), phase=cat(phases),
-                   measured=tuple(measured))
+                   measured=tuple(measured), roughness=tuple(cat([c[i] for c in rough]) for i in range(3)))

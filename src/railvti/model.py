@@ -22,14 +22,15 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from .contact import linear_stiffness, static_compression
+from .contact import linear_stiffness, patch_half_length, static_compression
 from .scenario import Scenario
 from .track import SelfWeight, TrackSystem, VoidSet, build_track, line_elements, merge_ranges, nonuniform_bays, \
     supports_at, void_statics
 from .vehicle import VehicleModel, build_vehicle, static_wheel_loads
 from .window import TrackWindow, choose_window
+from .irregularity import patch_factor, patch_mean
 
-__all__ = ["Train", "build_train", "Excitation", "Outputs", "LineVoids", "TrackedSleepers", "Model", "assemble",
+__all__ = ["Train", "build_train", "Excitation", "patch_half_lengths", "wheel_polygon", "Outputs", "LineVoids", "TrackedSleepers", "Model", "assemble",
            "settle_step", "step_positions"]
 
 CONTACT_LINEAR, CONTACT_HERTZ, CONTACT_PRESCRIBED = 0, 1, 2
@@ -136,6 +137,10 @@ class Excitation:
         self.uniform = scenario.run.acceleration == 0
         self.n_steps = scenario.run.n_steps
         self.flats = [(4 * i + f.wheelset - 1, f) for i, v in enumerate(scenario.vehicles) for f in v.wheel_flats]
+        self.polygons = [(4 * i + p.wheelset - 1, p) for i, v in enumerate(scenario.vehicles)
+                         for p in v.wheel_polygons]
+        self.patch = patch_half_lengths(scenario)
+        self._through_patch: dict = {}
         self.self_weight = self_weight
         self.given = None if given is None else np.ascontiguousarray(given, dtype=float)
         if self.given is not None and self.given.shape != (self.n_steps + 1, self.lags.size):
@@ -172,24 +177,57 @@ class Excitation:
             r = self.given[n0:n1]
         elif self.profile is None:
             r = np.zeros((n1 - n0, self.lags.size))
-        elif self.uniform:
-            # one call for all wheels: they share the grid spacing
-            r = self._cached("r", n0, n1, lambda a, b: self.profile.on_grid(self.x0 + self.h * a - self.lags, self.h,
-                                                                             b - a).T.copy())
         else:
-            r = self._cached("r", n0, n1, lambda a, b: self.profile.along(self.wheel_positions(a, b).T).T.copy())
-        if self.flats:
+            r = self._cached("r", n0, n1, self._profile_under)
+        if self.flats or self.polygons:
             r = r.copy()
             x = self.wheel_positions(n0, n1)
             for j, flat in self.flats:
-                r[:, j] += wheel_flat(flat, x[:, j])
+                r[:, j] += patch_mean(lambda xs: wheel_flat(flat, xs), x[:, j], self.patch[j])
+            for j, poly in self.polygons:
+                r[:, j] += wheel_polygon(poly, x[:, j], self.x0) * patch_factor(poly.order / poly.wheel_radius,
+                                                                               self.patch[j])
         return r
+
+    def _profile_under(self, n0: int, n1: int) -> np.ndarray:
+        """The scenario's profile under every wheelset at steps ``n0 .. n1 - 1``, each wheel
+        through its own contact patch; shape ``(n1 - n0, n_w)``, m."""
+        out = np.empty((n1 - n0, self.lags.size))
+        for a in np.unique(self.patch):
+            wheels = np.flatnonzero(self.patch == a)
+            if a not in self._through_patch:
+                self._through_patch[a] = self.profile.through_patch(float(a)) if a else self.profile
+            profile = self._through_patch[a]
+            if self.uniform:  # one call for the wheels of a patch: they share the grid spacing
+                out[:, wheels] = profile.on_grid(self.x0 + self.h * n0 - self.lags[wheels], self.h, n1 - n0).T
+            else:
+                out[:, wheels] = profile.along(self.wheel_positions(n0, n1)[:, wheels].T).T
+        return out
 
     def rail_self_weight(self, n0: int, n1: int) -> np.ndarray:
         """``u_g`` of the rail under every wheelset at steps ``n0 .. n1 - 1`` (zeros on a rigid track), m."""
         if self.self_weight is None:
             return np.zeros((n1 - n0, self.lags.size))
         return self._cached("u_g", n0, n1, lambda a, b: self.self_weight.rail(self.wheel_positions(a, b)))
+
+
+def patch_half_lengths(scenario: Scenario) -> np.ndarray:
+    """Half-length ``a`` (m) of each wheelset's static contact patch with ``contact.filter =
+    "patch"`` (zeros with ``"none"``): ``sqrt(R G P0^(2/3))``, P0 the vehicles' static wheel
+    loads, R ``contact.wheel_radius`` (default 0.46 m; high-frequency.md s.9)."""
+    c = scenario.contact
+    P0 = np.concatenate([static_wheel_loads(v, scenario.run.gravity) for v in scenario.vehicles])
+    if c.filter == "none":
+        return np.zeros(P0.size)
+    return patch_half_length(np.maximum(P0, 0.0), c.hertz_constant, c.patch_radius)
+
+
+def wheel_polygon(poly, x, start: float) -> np.ndarray:
+    """A polygonal wheel's contribution to ``r`` under its wheel at track positions ``x`` (m):
+    ``-amplitude cos(order (x - start) / wheel_radius + phase)``, ``start = run.start``
+    (high-frequency.md s.9; a positive radial deviation lifts the wheel)."""
+    u = np.asarray(x, dtype=float) - start
+    return -poly.amplitude * np.cos(poly.order * u / poly.wheel_radius + poly.phase)
 
 
 def wheel_flat(flat, x) -> np.ndarray:

@@ -315,6 +315,9 @@ class NetCDFRecorder:
         try:
             f = self._file
             for name, (dims, values, vattrs) in (variables or {}).items():
+                for dim, size in zip(dims, np.shape(values)):  # a dimension of its own (a spectrum's bands)
+                    if dim not in f.dimensions:
+                        f.dimensions[dim] = size
                 var = f.create_variable(name, dims, data=np.asarray(values))
                 var.attrs.update(vattrs)
             for key, value in attrs.items():

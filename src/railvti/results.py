@@ -20,7 +20,8 @@ from .supports import varying_keys
 from .track import supports_at
 
 __all__ = ["simulate", "layout", "write_result", "read_result", "open_result", "ResultFileError", "after_settle", "rms_after_settle",
-           "comfort_table", "stored_comfort", "SUMMARY_KEYS", "COMFORT_KEYS"]
+           "comfort_table", "stored_comfort", "SUMMARY_KEYS", "COMFORT_KEYS", "contact_force_spectrum",
+           "wants_force_spectrum"]
 
 SUMMARY_KEYS = (
     "max_abs_carbody_centre_acceleration",
@@ -386,10 +387,12 @@ def simulate(scenario: Scenario, path: str | Path | None = None, progress=None) 
     n_series = len(scenario.vehicles) * len(scenario.carbody_points)
     rec = NetCDFRecorder(path, lay, n_series) if path is not None else MemoryRecorder(
         scenario.kept_variables, n_series=n_series)
+    forces = _contact_force_record(scenario, rec)
     try:
         stats = newmark(model, rec, progress=progress)
         comfort, notes = _comfort(model, rec.comfort)
         comfort.update(line_variables(model, stats))
+        comfort.update(contact_force_spectrum(forces, scenario.run.time_step * scenario.output.every))
         attrs = _attrs(model, stats)
         if notes:
             attrs["comfort_notes"] = "; ".join(notes)
@@ -413,6 +416,59 @@ def simulate(scenario: Scenario, path: str | Path | None = None, progress=None) 
         for name in ds.data_vars:
             ds[name].attrs.pop("coordinates", None)
     return ds
+
+
+def wants_force_spectrum(scenario: Scenario) -> bool:
+    """Whether a run reports ``contact_force_spectrum``: a scenario with polygonal wheels or
+    rail roughness (high-frequency.md s.10) that keeps ``contact_force``."""
+    excited = (any(v.wheel_polygons for v in scenario.vehicles)
+               or any(i.kind == "roughness" for i in scenario.irregularity))
+    return excited and "contact_force" in scenario.kept_variables
+
+
+def _contact_force_record(scenario: Scenario, recorder):
+    """The kept contact force after ``output.settle``, gathered while ``recorder`` receives
+    the chunks (a :class:`railvti.recorder.ComfortRecord` of one series per wheel), or None
+    when the run reports no spectrum."""
+    if not wants_force_spectrum(scenario):
+        return None
+    from .recorder import ComfortRecord
+
+    n_w = len(scenario.wheelset_lags)
+    record = ComfortRecord(n_w)
+    settle, x0 = scenario.output.settle, scenario.run.start
+    append = recorder.append
+
+    def tee(chunk: dict) -> None:
+        append(chunk)
+        keep = chunk["leading_wheelset_position"] - x0 >= settle - 1e-9
+        if keep.any():
+            record.append(np.asarray(chunk["contact_force"])[keep])
+
+    recorder.append = tee
+    return record
+
+
+def contact_force_spectrum(record, dt: float) -> dict:
+    """``contact_force_spectrum(wheelset, band)`` (dB re 1 N) from a record of the contact
+    force every ``dt`` s (``name -> (dims, values, attrs)``; empty for no record)."""
+    if record is None:
+        return {}
+    from .bands import band_levels, third_octave_bands
+
+    bands = third_octave_bands()
+    F = np.stack([record.series(j) for j in range(record.n_series)])
+    record.close()
+    levels = band_levels(F, dt, bands["lower"], bands["upper"])
+    return {
+        "band": (("band",), bands["nominal"], {
+            "units": "Hz", "long_name": "one-third-octave band, nominal mid-band frequency (IEC 61260-1, base 10: "
+                                        "exact 10^(x/10) Hz, edges 10^(+-1/20) of it)"}),
+        "contact_force_spectrum": (("wheelset", "band"), levels, {
+            "units": "dB", "reference": "1 N",
+            "long_name": "one-third-octave band level of the contact force after settle, dB re 1 N (mean removed; "
+                         "NaN: band above the Nyquist frequency or too narrow for the record)"}),
+    }
 
 
 def write_result(ds: xr.Dataset, path: str | Path) -> Path:

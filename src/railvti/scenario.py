@@ -42,6 +42,7 @@ __all__ = [
     "Section",
     "Void",
     "WheelFlat",
+    "WheelPolygon",
     "Contact",
     "Run",
     "Output",
@@ -50,6 +51,7 @@ __all__ = [
     "DippedJoint",
     "PsdIrregularity",
     "ProfileIrregularity",
+    "RoughnessIrregularity",
     "Irregularity",
     "Scenario",
     "load_scenario",
@@ -66,7 +68,7 @@ __all__ = [
     "Bridge",
 ]
 
-from .irregularity import SPECTRA
+from .irregularity import ROUGHNESS_SPECTRA, SPECTRA
 
 #: The time-history variables of a result file (scenario.md); ``output.variables`` picks from them.
 RESULT_VARIABLES = (
@@ -267,6 +269,37 @@ class WheelFlat(_Params):
         return 2.0 * math.pi * self.wheel_radius
 
 
+class WheelPolygon(_Params):
+    """One order of an out-of-round (polygonal) wheel on one wheelset of a vehicle
+    (high-frequency.md s.9): the rail meets ``r_p(x) = -amplitude cos(order (x - run.start)
+    / wheel_radius + phase)`` under that wheel.
+
+    Parameters
+    ----------
+    wheelset : int
+        1..4 within the vehicle, 1 = its leading wheelset.
+    order : int
+        n >= 1: harmonics per revolution.
+    amplitude : float
+        m, radial (half the peak-to-peak), >= 0.
+    phase : float
+        rad at ``x = run.start``.
+    wheel_radius : float
+        m.
+    """
+
+    wheelset: Annotated[int, Field(ge=1, le=4)]
+    order: Annotated[int, Field(ge=1)]
+    amplitude: NonNegative
+    phase: float = 0.0
+    wheel_radius: Positive = 0.46
+
+    @property
+    def wavelength(self) -> float:
+        """``2 pi R / n``, m: the polygon's wavelength along the rail."""
+        return 2.0 * math.pi * self.wheel_radius / self.order
+
+
 class Vehicle(_Params):
     """One vehicle: car body, two bogies, four wheelsets (whole-vehicle values, SI).
 
@@ -295,6 +328,7 @@ class Vehicle(_Params):
     carbody_segments: Annotated[tuple[CarbodySegment, ...], BeforeValidator(_to_tuple)] | None = None
     carbody_modes: ImportedModes | None = None
     wheel_flats: Annotated[tuple[WheelFlat, ...], BeforeValidator(_to_tuple)] = ()
+    wheel_polygons: Annotated[tuple[WheelPolygon, ...], BeforeValidator(_to_tuple)] = ()
 
     @model_validator(mode="before")
     @classmethod
@@ -578,6 +612,13 @@ class Contact(_Params):
     constant: Positive | None = None
     wheel_radius: Positive | None = None
     tread: Literal["conical", "worn"] | None = None
+    filter: Literal["none", "patch"] = "none"
+
+    @property
+    def patch_radius(self) -> float:
+        """R of the contact filter's patch length (m): ``wheel_radius``, default 0.46 m
+        (high-frequency.md s.9)."""
+        return self.wheel_radius if self.wheel_radius is not None else 0.46
 
     @property
     def hertz_constant(self) -> float:
@@ -728,8 +769,20 @@ class ProfileIrregularity(_Params):
     file: str
 
 
+class RoughnessIrregularity(_Params):
+    """Short-wavelength rail roughness in one-third-octave bands, random phases
+    (high-frequency.md s.9): a built-in ``spectrum`` or the bands' ``wavelengths`` (m,
+    one-third-octave centres) and ``levels`` (dB re 1 um, r.m.s. in each band)."""
+
+    kind: Literal["roughness"]
+    spectrum: Literal[ROUGHNESS_SPECTRA] | None = None  # type: ignore[valid-type]
+    wavelengths: Annotated[tuple[Positive, ...], BeforeValidator(_to_tuple)] | None = None
+    levels: FloatTuple | None = None
+    seed: Annotated[int, Field(ge=0)]
+
+
 Irregularity = Annotated[
-    Union[Harmonic, CosineDip, DippedJoint, PsdIrregularity, ProfileIrregularity],
+    Union[Harmonic, CosineDip, DippedJoint, PsdIrregularity, ProfileIrregularity, RoughnessIrregularity],
     Field(discriminator="kind"),
 ]
 
@@ -882,6 +935,7 @@ _MODEL_OF = {
     ("vehicles", "carbody_segments"): CarbodySegment,
     ("vehicles", "carbody_modes"): ImportedModes,
     ("vehicles", "wheel_flats"): WheelFlat,
+    ("vehicles", "wheel_polygons"): WheelPolygon,
     ("track",): Track,
     ("track", "sections"): Section,
     ("track", "voids"): Void,
@@ -897,6 +951,7 @@ _IRREGULARITY_MODELS = {
     "dipped_joint": DippedJoint,
     "psd": PsdIrregularity,
     "profile": ProfileIrregularity,
+    "roughness": RoughnessIrregularity,
 }
 
 
@@ -970,7 +1025,7 @@ def _describe(err: dict, data: Any) -> tuple[str, str]:
             loc = loc + ("kind",)
         return _path(loc), f"must be one of {expected} (got {got!r})"
     if typ == "union_tag_not_found":
-        return _path(loc + ("kind",)), "required key is missing (one of harmonic, cosine_dip, dipped_joint, psd, profile)"
+        return _path(loc + ("kind",)), "required key is missing (one of harmonic, cosine_dip, dipped_joint, psd, profile, roughness)"
     if typ == "too_short":
         return _path(loc), "must not be empty"
     msg = err["msg"]
@@ -993,6 +1048,7 @@ def _semantic_problems(s: Scenario) -> list[tuple[str, str]]:
     out += _run_problems(s.run)
     out += _output_problems(s)
     out += _irregularity_problems(s.irregularity)
+    out += _high_frequency_problems(s)
     if not out:
         out += _travel_problems(s)
     if not out:
@@ -1217,6 +1273,72 @@ def _irregularity_problems(irregularity: tuple) -> list[tuple[str, str]]:
         elif isinstance(irr, ProfileIrregularity):
             if not Path(irr.file).is_file():
                 add(f"{p}.file", f"no such file: {irr.file}")
+    return out
+
+
+def _roughness_problems(irr: RoughnessIrregularity, p: str) -> list[tuple[str, str]]:
+    """A roughness item (``p`` its key path): a built-in spectrum or bands, the bands' lists
+    of one length, each wavelength a one-third-octave centre, none twice."""
+    from .irregularity import third_octave_index
+
+    out: list[tuple[str, str]] = []
+    given = irr.wavelengths is not None or irr.levels is not None
+    if irr.spectrum is not None and given:
+        return [(f"{p}.spectrum", "give either spectrum, or wavelengths and levels, not both")]
+    if irr.spectrum is None and not given:
+        return [(f"{p}.spectrum", "required key is missing (one of " + ", ".join(repr(n) for n in ROUGHNESS_SPECTRA)
+                 + "; or give wavelengths and levels)")]
+    if irr.spectrum is not None:
+        return out
+    if irr.wavelengths is None or irr.levels is None:
+        missing = "levels" if irr.levels is None else "wavelengths"
+        return [(f"{p}.{missing}", f"required with {'wavelengths' if missing == 'levels' else 'levels'}")]
+    if len(irr.wavelengths) != len(irr.levels):
+        return [(f"{p}.levels", f"has {len(irr.levels)} values for {len(irr.wavelengths)} wavelengths (one level "
+                 "per band)")]
+    if not irr.wavelengths:
+        return [(f"{p}.wavelengths", "must not be empty")]
+    seen: dict[int, float] = {}
+    for j, lam in enumerate(irr.wavelengths):
+        k = third_octave_index(lam)
+        if k is None:
+            out.append((f"{p}.wavelengths[{j}]", f"{lam:g} m is not a one-third-octave band centre (the series "
+                        "... 0.1, 0.08, 0.063, 0.05, 0.04, 0.0315, 0.025, 0.02, 0.016, 0.0125, 0.01 ... m, "
+                        "10^(k/10) m)"))
+        elif k in seen:
+            out.append((f"{p}.wavelengths[{j}]", f"{lam:g} m is the band of {seen[k]:g} m again (each band once)"))
+        else:
+            seen[k] = lam
+    return out
+
+
+def _high_frequency_problems(s: Scenario) -> list[tuple[str, str]]:
+    """Roughness bands, whether the run's step along the rail resolves the shortest
+    roughness band (no aliasing), and a contact filter that needs a static wheel load
+    (high-frequency.md s.9)."""
+    from .irregularity import roughness_bands
+
+    out: list[tuple[str, str]] = []
+    r = s.run
+    for k, irr in enumerate(s.irregularity):
+        if not isinstance(irr, RoughnessIrregularity):
+            continue
+        p = f"irregularity[{k}]"
+        problems = _roughness_problems(irr, p)
+        out += problems
+        if problems:
+            continue
+        shortest = min(lo for lo, _ in roughness_bands(irr)[0])
+        v = max(r.speed_ms, r.max_speed) if not _run_problems(r) else r.speed_ms
+        step = v * r.time_step
+        if step > shortest / 2:
+            out.append(("run.time_step", f"{r.time_step:g} s is {step * 1e3:.3g} mm along the rail at "
+                        f"{v * 3.6:g} km/h, more than half the shortest roughness wavelength of {p} "
+                        f"({shortest * 1e3:.3g} mm, the short edge of its shortest band): it would alias; "
+                        f"needs time_step <= {shortest / (2 * v):.3g} s (or leave the shortest bands out)"))
+    if s.contact.filter == "patch" and r.gravity <= 0:
+        out.append(("contact.filter", '"patch" averages over the static Hertz contact length 2a, a = sqrt(R G '
+                    'P0^(2/3)), but run.gravity = 0 gives no static wheel load P0 (use filter = "none")'))
     return out
 
 
@@ -1464,7 +1586,16 @@ def _warnings(s: Scenario) -> list[str]:
     if r.newmark_gamma < 0.5 or r.newmark_beta < (r.newmark_gamma + 0.5) ** 2 / 4:
         out.append(f"run: Newmark gamma = {r.newmark_gamma:g}, beta = {r.newmark_beta:g} is not unconditionally "
                    "stable (needs gamma >= 1/2 and beta >= (gamma + 1/2)^2 / 4)")
-    return out + _equipment_warnings(s) + _unmet_warnings(s) + _void_gap_warnings(s)
+    return out + _equipment_warnings(s) + _unmet_warnings(s) + _void_gap_warnings(s) + _spectrum_warnings(s)
+
+
+def _spectrum_warnings(s: Scenario) -> list[str]:
+    """Polygonal wheels or roughness without the kept contact force: no band spectrum."""
+    excited = any(v.wheel_polygons for v in s.vehicles) or any(i.kind == "roughness" for i in s.irregularity)
+    if excited and "contact_force" not in s.kept_variables:
+        return ["output.variables: leaves out contact_force, so the run reports no contact_force_spectrum "
+                "(the one-third-octave spectrum of the wheels' polygons or the rail's roughness)"]
+    return []
 
 
 def _equipment_warnings(s: Scenario) -> list[str]:
@@ -1673,8 +1804,13 @@ def comfort_time_step(s: Scenario) -> float:
         v = math.sqrt(v * v + 2.0 * r.acceleration * (r.end - r.start))
     limit = 1.0 / (6.0 * COMFORT_BAND_TOP)
     lengths = [f.length for veh in s.vehicles for f in veh.wheel_flats]
+    lengths += [p.wavelength for veh in s.vehicles for p in veh.wheel_polygons]
     for irr in s.irregularity:
-        if irr.kind == "psd":
+        if irr.kind == "roughness":
+            from .irregularity import roughness_bands
+
+            lengths.append(2.5 * min(lo for lo, _ in roughness_bands(irr)[0]))  # 2 steps a wavelength at least
+        elif irr.kind == "psd":
             lengths.append(irr.wavelength_min)
         elif irr.kind == "harmonic":
             lengths.append(irr.wavelength)

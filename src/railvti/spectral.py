@@ -361,7 +361,15 @@ def _check(scenario: Scenario, track_method: str = "moving") -> list[str]:
     flats = sum(len(v.wheel_flats) for v in scenario.vehicles)
     if flats:
         notes.append(f"{flats} wheel flat{'s' if flats > 1 else ''} left out (a periodic impact, not a random profile)")
-    other = sorted({i.kind for i in scenario.irregularity if i.kind != "psd"})
+    polygons = sum(len(v.wheel_polygons) for v in scenario.vehicles)
+    if polygons:
+        notes.append(f"{polygons} wheel polygon order{'s' if polygons > 1 else ''} left out (a harmonic of the wheel, "
+                     "not a random profile)")
+    if scenario.contact.filter != "none":
+        notes.append('contact.filter "patch" left out (the psd bands are longer than the contact patch)')
+    other = sorted({i.kind for i in scenario.irregularity if i.kind not in ("psd", "roughness")})
+    if any(i.kind == "roughness" for i in scenario.irregularity):
+        notes.append("the roughness items are left out (their bands lie above the spectral method's band)")
     if other:
         notes.append(f"irregularity kinds {', '.join(other)} are not random: left out of the spectral result")
     if scenario.contact.model == "hertz":

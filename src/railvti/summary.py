@@ -77,6 +77,10 @@ def _vehicle_lines(s: Scenario, i: int, v: Vehicle) -> list[str]:
     for k, fl in enumerate(v.wheel_flats):
         lines.append(f"  wheel flat {k + 1}: wheelset {fl.wheelset}, {fl.depth * 1e3:g} mm deep, {fl.length * 1e3:g} mm "
                      f"long, first at {fl.first:g} m, then every {fl.circumference:.4g} m (R {fl.wheel_radius:g} m)")
+    for k, pg in enumerate(v.wheel_polygons):
+        lines.append(f"  wheel polygon {k + 1}: wheelset {pg.wheelset}, order {pg.order}, {pg.amplitude * 1e3:g} mm "
+                     f"radial, phase {pg.phase:g} rad (R {pg.wheel_radius:g} m): wavelength {pg.wavelength * 1e3:.4g} mm, "
+                     f"{s.run.speed_ms / pg.wavelength:.4g} Hz at {s.run.speed_ms * 3.6:g} km/h")
     p0 = static_wheel_loads(v, s.run.gravity)
     lines.append("  static wheel loads: " + ", ".join(f"{p / 1e3:.2f}" for p in p0) + " kN")
     if c.model == "linear":
@@ -144,7 +148,7 @@ def _run_lines(s: Scenario) -> list[str]:
     """The contact law, the run (speed, stretch, duration, time step, Newmark parameters)
     and the irregularity."""
     r, c = s.run, s.contact
-    lines = [f"contact: {c.model}, G = {c.hertz_constant:.4g} m/N^(2/3)"]
+    lines = [f"contact: {c.model}, G = {c.hertz_constant:.4g} m/N^(2/3)"] + _patch_lines(s)
     duration = r.n_steps * r.time_step
     speed = f"{r.speed_ms * 3.6:g} km/h"
     if r.acceleration:
@@ -160,6 +164,18 @@ def _run_lines(s: Scenario) -> list[str]:
     if not s.irregularity:
         lines.append("irregularity: none (smooth rail)")
     return lines
+
+
+def _patch_lines(s: Scenario) -> list[str]:
+    """The contact filter: the contact length ``2a`` of each wheel (high-frequency.md s.9)."""
+    if s.contact.filter == "none":
+        return []
+    from .model import patch_half_lengths
+
+    a = patch_half_lengths(s)
+    return [f'  contact.filter "patch": the irregularity is averaged over the static contact length 2a = 2 sqrt(R G '
+            f'P0^(2/3)), R = {s.contact.patch_radius:g} m; 2a per wheel: ' + ", ".join(f"{2e3 * x:.2f}" for x in a)
+            + " mm"]
 
 
 def _output_lines(s: Scenario) -> list[str]:
