@@ -91,7 +91,8 @@ def plot_result(ds, out_dir) -> list[Path]:
     """The first figures of a run result, written as PNG files into ``out_dir``.
 
     Car body acceleration at each point against time and against the leading wheelset's
-    track position, contact forces, rail displacement at each rail point, and snapshots
+    track position, contact forces (and their one-third-octave spectrum, with polygonal
+    wheels or roughness), rail displacement at each rail point, and snapshots
     of the car body's deflection shape (rigid motion plus bending modes); each figure
     whose variable the result keeps (``output.variables``). The deflection figure needs the
     run's modes, rebuilt from the scenario stored in the result; when they cannot be (an
@@ -123,6 +124,8 @@ def plot_result(ds, out_dir) -> list[Path]:
         _acceleration_figure(ds, t, x, nveh, save)
     if "contact_force" in ds:
         _contact_figure(ds, t, save)
+    if "contact_force_spectrum" in ds:
+        _force_spectrum_figure(ds, save)
     if "rail_displacement" in ds:
         _rail_figure(ds, t, save)
     if "modal_coordinate" in ds:
@@ -246,6 +249,22 @@ def _contact_figure(ds, t, save) -> None:
     ax[0, 0].grid(alpha=0.3)
     ax[0, 0].legend(fontsize=8, ncol=4)
     save(fig, plt, "contact_force.png")
+
+
+def _force_spectrum_figure(ds, save) -> None:
+    """The contact force's one-third-octave band levels per wheel (high-frequency.md s.10)."""
+    plt, fig, ax = _figure(figsize=(10, 4))
+    bands = ds.band.values
+    for w in ds.wheelset.values:
+        ax[0, 0].plot(np.arange(bands.size), ds.contact_force_spectrum.sel(wheelset=w).values, "o-", ms=3, lw=0.8,
+                      label=f"wheelset {w}")
+    ticks = np.arange(0, bands.size, 3)
+    ax[0, 0].set_xticks(ticks, [f"{b:g}" for b in bands[ticks]])
+    ax[0, 0].set_xlabel("one-third-octave band [Hz]")
+    ax[0, 0].set_ylabel("contact force level [dB re 1 N]")
+    ax[0, 0].grid(alpha=0.3)
+    ax[0, 0].legend(fontsize=8, ncol=4)
+    save(fig, plt, "contact_force_spectrum.png")
 
 
 def _rail_figure(ds, t, save) -> None:

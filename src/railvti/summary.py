@@ -251,7 +251,24 @@ def result_lines(ds) -> list[str]:
                      f"{float(ds.ballast_force_max[j]) / 1e3:.3f} kN at {float(ds.envelope_sleeper[j]):g} m")
     if a.get("contact_unconverged_steps"):
         lines.append(f"warning: the contact solve did not converge in {a['contact_unconverged_steps']} steps")
-    return lines + _comfort_lines(ds)
+    return lines + _spectrum_lines(ds) + _comfort_lines(ds)
+
+
+def _spectrum_lines(ds) -> list[str]:
+    """The loudest one-third-octave band of each wheel's contact force (none if the result
+    has no contact_force_spectrum)."""
+    if "contact_force_spectrum" not in ds:
+        return []
+    lines = ["contact force one-third-octave spectrum (contact_force_spectrum, dB re 1 N), loudest band per wheelset:"]
+    bands = ds.band.values
+    for w in ds.wheelset.values:
+        levels = np.asarray(ds.contact_force_spectrum.sel(wheelset=w).values, dtype=float)
+        if np.all(~np.isfinite(levels)):
+            lines.append(f"  wheelset {w}: no band (record too short)")
+            continue
+        k = int(np.nanargmax(np.where(np.isfinite(levels), levels, np.nan)))
+        lines.append(f"  wheelset {w}: {levels[k]:.1f} dB in the {bands[k]:g} Hz band")
+    return lines
 
 
 def _comfort_lines(ds) -> list[str]:
