@@ -38,7 +38,8 @@ import numpy as np
 
 from .scenario import Scenario, ScenarioError
 
-__all__ = ["SpectralError", "spectral", "frequency_grid", "SpectralResult", "spectral_response",
+__all__ = ["SpectralError", "spectral", "frequency_grid", "SpectralResult", "spectral_response", "vehicle_receptance",
+           "wheel_excitation",
            "SleeperPassing", "sleeper_passing", "track_receptance", "moving_receptance", "expected_values",
            "EXPECTED", "TRACK_METHODS",
            "SPECTRAL_VARIABLES"]
@@ -144,6 +145,56 @@ def _vehicle_frf(train, kh: np.ndarray, w: np.ndarray, rows: np.ndarray):
     if any(np.abs(H[k, :nw] - direct(k)[:nw]).max() > _MODAL_TOL * np.abs(direct(k)[:nw]).max() for k in probe):
         H = np.array([direct(k) for k in range(w.size)])
     return H[:, :nw, :], H[:, nw:, :]
+
+
+def vehicle_receptance(scenario: Scenario, wheel: int, f: np.ndarray) -> np.ndarray:
+    """The train's receptance at wheelset ``wheel`` (0 = the leading one), m/N, at
+    frequencies ``f`` (Hz): its displacement per unit harmonic force on it (both down), the
+    other wheels on their linearised contact springs over a rigid rail.  The ``alpha_wheel``
+    of a wheel's own excitation (a polygon, F = A / |alpha_wheel + 1 / K_H + alpha_rail|)."""
+    from .contact import linear_stiffness
+    from .model import build_train
+    from .vehicle import static_wheel_loads
+
+    train = build_train(scenario)
+    P0 = np.concatenate([static_wheel_loads(v, scenario.run.gravity) for v in scenario.vehicles])
+    kh = linear_stiffness(np.maximum(P0, 1.0), scenario.contact.hertz_constant)
+    kh[wheel] = 0.0
+    G, _ = _vehicle_frf(train, kh, 2 * np.pi * np.asarray(f, dtype=float), np.zeros((0, train.n_dof)))
+    return G[:, wheel, wheel]
+
+
+def wheel_excitation(scenario: Scenario, wheel: int, f: np.ndarray, track_method: str = "stationary") -> np.ndarray:
+    """The contact forces (N per m, complex, ``(n_f, n_w)``) of the linear train on the track
+    when only wheelset ``wheel`` (0 = the leading one) meets an irregularity ``e^{i w t}``,
+    at ``f`` (Hz): a wheel's own excitation, a polygon (high-frequency.md s.9).
+
+    The coupled solution of the module docstring, ``lambda = -(I + D alpha)^-1 D r_hat``
+    with ``r_hat = e_wheel``: every wheel on its contact spring, the vehicles' coupling
+    through their bogies and the track's between the wheels (``track_method`` "stationary":
+    the DSM's receptance averaged over the bay; "moving": the smeared track under moving
+    loads); on a rigid track ``lambda = -D r_hat``.
+    """
+    from .contact import linear_stiffness
+    from .model import build_train
+    from .vehicle import static_wheel_loads
+
+    if track_method not in TRACK_METHODS:
+        raise ValueError(f"track_method must be one of {TRACK_METHODS}, got {track_method!r}")
+    f = np.asarray(f, dtype=float)
+    train = build_train(scenario)
+    P0 = np.concatenate([static_wheel_loads(v, scenario.run.gravity) for v in scenario.vehicles])
+    kh = linear_stiffness(np.maximum(P0, 1.0), scenario.contact.hertz_constant)
+    G, _ = _vehicle_frf(train, kh, 2 * np.pi * f, np.zeros((0, train.n_dof)))
+    D = np.diag(kh)[None] - np.einsum("a,fab,b->fab", kh, G, kh)
+    r_hat = np.zeros((f.size, kh.size, 1), dtype=complex)
+    r_hat[:, wheel] = 1.0
+    if scenario.track.model != "dsm":
+        return -(D @ r_hat)[..., 0]
+    speed = scenario.run.speed_ms if track_method == "moving" else None
+    alpha = (track_receptance(scenario.track, train.lags, f) if speed is None
+             else moving_receptance(scenario.track, train.lags, f, speed))
+    return -np.linalg.solve(np.eye(kh.size)[None] + D @ alpha, D @ r_hat)[..., 0]
 
 
 #: The vehicles' modal frequency response must match a direct solve at the wheels to this.
