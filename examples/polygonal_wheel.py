@@ -99,7 +99,8 @@ def frequency_domain(base: railvti.Scenario, speed_kmh: float, f: np.ndarray, co
 
 def pinned_pinned(track) -> float:
     """The Euler-Bernoulli rail's pinned-pinned frequency (Hz): a simply supported span l_s."""
-    return (math.pi / track.sleeper_spacing) ** 2 * math.sqrt(track.rail_bending_stiffness / track.rail_mass) / (2 * math.pi)
+    k = math.pi / track.sleeper_spacing
+    return k * k * math.sqrt(track.rail_bending_stiffness / track.rail_mass) / (2 * math.pi)
 
 
 def run_speed(base: railvti.Scenario, speed_kmh: float, orders, revolutions) -> list[dict]:
@@ -152,7 +153,8 @@ def main(argv: list[str] | None = None) -> None:
         rows += speed_rows
         ax.plot(FD_ORDERS, fd["stationary"] / 1e3, "-", color="C0", lw=1.2,
                 label="A / |alpha_w + 1/K_H + alpha_rail|, rail at rest (DSM, bay average)")
-        ax.plot(FD_ORDERS, fd["moving"] / 1e3, "--", color="C2", lw=1.0, label="same, rail under a moving load (smeared)")
+        ax.plot(FD_ORDERS, fd["moving"] / 1e3, "--", color="C2", lw=1.0,
+                label="same, rail under a moving load (smeared)")
         ax.plot(COUPLED_ORDERS, coupled / 1e3, "-", color="k", lw=0.8,
                 label="coupled: all wheels on the rail, moving loads (wheel_excitation)")
         ax.plot([r["order"] for r in speed_rows], [r["time_run_kN"] for r in speed_rows], "o", color="C3", ms=4,

@@ -23,14 +23,15 @@ import numpy as np
 import scipy.linalg
 
 from .contact import linear_stiffness, patch_half_length, static_compression
+from .irregularity import patch_factor, patch_mean
 from .scenario import Scenario
 from .track import SelfWeight, TrackSystem, VoidSet, build_track, line_elements, merge_ranges, nonuniform_bays, \
     supports_at, void_statics
 from .vehicle import VehicleModel, build_vehicle, static_wheel_loads
 from .window import TrackWindow, choose_window
-from .irregularity import patch_factor, patch_mean
 
-__all__ = ["Train", "build_train", "Excitation", "patch_half_lengths", "wheel_polygon", "Outputs", "LineVoids", "TrackedSleepers", "Model", "assemble",
+__all__ = ["Train", "build_train", "Excitation", "patch_half_lengths", "wheel_polygon", "Outputs", "LineVoids",
+           "TrackedSleepers", "Model", "assemble",
            "settle_step", "step_positions"]
 
 CONTACT_LINEAR, CONTACT_HERTZ, CONTACT_PRESCRIBED = 0, 1, 2
@@ -113,7 +114,9 @@ class Excitation:
     self-weight deflection ``u_g`` under each wheelset (m, positive down).
 
     ``r`` is the sum of the scenario's irregularities (the same under every wheel) and each
-    wheel's flats (extensions.md s.2).  The rail's deflection under the wheels is that of
+    wheel's flats (extensions.md s.2) and polygons (high-frequency.md s.9); with
+    ``contact.filter = "patch"`` all of it is what each wheel meets through its contact
+    patch (:func:`patch_half_lengths`).  The rail's deflection under the wheels is that of
     the line without its sections (the level-rail rule of s.2: a section's extra sag under
     the track's own weight is built out of the rail the wheels meet).
 
@@ -125,8 +128,9 @@ class Excitation:
         track (``u_g = 0``).
     given : ndarray, optional
         ``r`` under each wheelset at every step, shape ``(n_steps + 1, n_w)``, instead of
-        the scenario's irregularities (tests feed ramps and harmonics this way); the
-        wheels' flats are still added.
+        the scenario's irregularities (tests feed ramps and harmonics this way; used as
+        given, without the contact filter); the wheels' flats and polygons are still added
+        (through their patch).
     """
 
     def __init__(self, scenario: Scenario, self_weight: SelfWeight | None, given: np.ndarray | None = None):

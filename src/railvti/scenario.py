@@ -1025,7 +1025,8 @@ def _describe(err: dict, data: Any) -> tuple[str, str]:
             loc = loc + ("kind",)
         return _path(loc), f"must be one of {expected} (got {got!r})"
     if typ == "union_tag_not_found":
-        return _path(loc + ("kind",)), "required key is missing (one of harmonic, cosine_dip, dipped_joint, psd, profile, roughness)"
+        return _path(loc + ("kind",)), ("required key is missing (one of harmonic, cosine_dip, dipped_joint, psd, "
+                                        "profile, roughness)")
     if typ == "too_short":
         return _path(loc), "must not be empty"
     msg = err["msg"]

@@ -79,7 +79,8 @@ def _vehicle_lines(s: Scenario, i: int, v: Vehicle) -> list[str]:
                      f"long, first at {fl.first:g} m, then every {fl.circumference:.4g} m (R {fl.wheel_radius:g} m)")
     for k, pg in enumerate(v.wheel_polygons):
         lines.append(f"  wheel polygon {k + 1}: wheelset {pg.wheelset}, order {pg.order}, {pg.amplitude * 1e3:g} mm "
-                     f"radial, phase {pg.phase:g} rad (R {pg.wheel_radius:g} m): wavelength {pg.wavelength * 1e3:.4g} mm, "
+                     f"radial, phase {pg.phase:g} rad (R {pg.wheel_radius:g} m): wavelength "
+                     f"{pg.wavelength * 1e3:.4g} mm, "
                      f"{s.run.speed_ms / pg.wavelength:.4g} Hz at {s.run.speed_ms * 3.6:g} km/h")
     p0 = static_wheel_loads(v, s.run.gravity)
     lines.append("  static wheel loads: " + ", ".join(f"{p / 1e3:.2f}" for p in p0) + " kN")
