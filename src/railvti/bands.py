@@ -8,7 +8,8 @@ whole record (the mean removed, no window): the bins ``k / T`` with ``f_lo <= k 
 f_hi``, so that the band powers add up to the signal's variance (Parseval).  This is the
 ideal band-pass filter of the standard, not its filter realisation (docs/irregularity.md,
 "The contact force's one-third-octave spectrum"): phonometry's IEC 61260-1 filters need
-Python 3.13, and for a stored record the ideal filter is exact.
+Python 3.13, its former name PyOctaveBand (2.0) would pin numpy >= 2.4.4 and scipy >= 1.17.1
+on railvti, and for a stored record the ideal filter is exact.
 """
 
 from __future__ import annotations
