@@ -77,14 +77,15 @@ def run_speed_top(s) -> float:
 
 def polygon_wavelengths(vehicle) -> list[float]:
     """m: the wavelength ``2 pi R / order`` of each of a vehicle's wheel polygons
-    (``[[vehicles.wheel_polygons]]`` with ``order`` and ``wheel_radius``; none before they exist)."""
-    return [2.0 * math.pi * p.wheel_radius / p.order for p in getattr(vehicle, "wheel_polygons", ()) or ()]
+    (``[[vehicles.wheel_polygons]]``)."""
+    return [p.wavelength for p in vehicle.wheel_polygons]
 
 
 def shortest_lengths(s) -> list[tuple[str, float]]:
     """The lengths (m) the wheels meet that a step must resolve, each with what it is: a PSD's
     ``wavelength_min``, a harmonic's wavelength, a dip's or joint's length, twice a measured
-    profile's spacing, a wheel flat's length and a wheel polygon's wavelength."""
+    profile's spacing, a wheel flat's length, a wheel polygon's wavelength and 2.5 times a
+    roughness's shortest wavelength (the short edge of its shortest band)."""
     out = [(f"wheel flat of vehicle {i + 1}", f.length) for i, veh in enumerate(s.vehicles) for f in veh.wheel_flats]
     out += [(f"polygon of vehicle {i + 1}", w) for i, veh in enumerate(s.vehicles) for w in polygon_wavelengths(veh)]
     for k, irr in enumerate(s.irregularity):
@@ -95,6 +96,12 @@ def shortest_lengths(s) -> list[tuple[str, float]]:
             out.append((what, irr.wavelength))
         elif irr.kind in ("cosine_dip", "dipped_joint"):
             out.append((what, irr.length))
+        elif irr.kind == "roughness":
+            from .irregularity import roughness_bands
+
+            # 2.5 x the shortest band's short edge: the comfort step's five steps over it are
+            # two a wavelength at that edge
+            out.append((what, 2.5 * min(lo for lo, _ in roughness_bands(irr)[0])))
         else:
             from .irregularity import ProfileError, read_profile_csv
 

@@ -99,6 +99,11 @@ def _vehicle_lines(s: Scenario, i: int, v: Vehicle) -> list[str]:
     for k, fl in enumerate(v.wheel_flats):
         lines.append(f"  wheel flat {k + 1}: wheelset {fl.wheelset}, {fl.depth * 1e3:g} mm deep, {fl.length * 1e3:g} mm "
                      f"long, first at {fl.first:g} m, then every {fl.circumference:.4g} m (R {fl.wheel_radius:g} m)")
+    for k, pg in enumerate(v.wheel_polygons):
+        lines.append(f"  wheel polygon {k + 1}: wheelset {pg.wheelset}, order {pg.order}, {pg.amplitude * 1e3:g} mm "
+                     f"radial, phase {pg.phase:g} rad (R {pg.wheel_radius:g} m): wavelength "
+                     f"{pg.wavelength * 1e3:.4g} mm, "
+                     f"{s.run.speed_ms / pg.wavelength:.4g} Hz at {s.run.speed_ms * 3.6:g} km/h")
     p0 = static_wheel_loads(v, s.run.gravity)
     lines.append("  static wheel loads: " + ", ".join(f"{p / 1e3:.2f}" for p in p0) + " kN")
     if c.model == "linear":
@@ -179,7 +184,7 @@ def _run_lines(s: Scenario) -> list[str]:
     """The contact law, the run (speed, stretch, duration, time step, Newmark parameters)
     and the irregularity."""
     r, c = s.run, s.contact
-    lines = [f"contact: {c.model}, G = {c.hertz_constant:.4g} m/N^(2/3)"]
+    lines = [f"contact: {c.model}, G = {c.hertz_constant:.4g} m/N^(2/3)"] + _patch_lines(s)
     duration = r.n_steps * r.time_step
     speed = f"{r.speed_ms * 3.6:g} km/h"
     if r.acceleration:
@@ -190,11 +195,23 @@ def _run_lines(s: Scenario) -> list[str]:
         f"{r.n_steps} steps, Newmark beta {r.newmark_beta:g} gamma {r.newmark_gamma:g}"
     )
     for k, irr in enumerate(s.irregularity):
-        desc = ", ".join(f"{key} {val}" for key, val in irr.model_dump().items() if key != "kind")
+        desc = ", ".join(f"{key} {val}" for key, val in irr.model_dump().items() if key != "kind" and val is not None)
         lines.append(f"irregularity {k + 1}: {irr.kind} ({desc})")
     if not s.irregularity:
         lines.append("irregularity: none (smooth rail)")
     return lines
+
+
+def _patch_lines(s: Scenario) -> list[str]:
+    """The contact filter: the contact length ``2a`` of each wheel (high-frequency.md s.9)."""
+    if s.contact.filter == "none":
+        return []
+    from .model import patch_half_lengths
+
+    a = patch_half_lengths(s)
+    return [f'  contact.filter "patch": the irregularity is averaged over the static contact length 2a = 2 sqrt(R G '
+            f'P0^(2/3)), R = {s.contact.patch_radius:g} m; 2a per wheel: ' + ", ".join(f"{2e3 * x:.2f}" for x in a)
+            + " mm"]
 
 
 def _output_lines(s: Scenario) -> list[str]:
@@ -270,7 +287,24 @@ def result_lines(ds) -> list[str]:
                      f"{float(ds.ballast_force_max[j]) / 1e3:.3f} kN at {float(ds.envelope_sleeper[j]):g} m")
     if a.get("contact_unconverged_steps"):
         lines.append(f"warning: the contact solve did not converge in {a['contact_unconverged_steps']} steps")
-    return lines + _comfort_lines(ds)
+    return lines + _spectrum_lines(ds) + _comfort_lines(ds)
+
+
+def _spectrum_lines(ds) -> list[str]:
+    """The loudest one-third-octave band of each wheel's contact force (none if the result
+    has no contact_force_spectrum)."""
+    if "contact_force_spectrum" not in ds:
+        return []
+    lines = ["contact force one-third-octave spectrum (contact_force_spectrum, dB re 1 N), loudest band per wheelset:"]
+    bands = ds.band.values
+    for w in ds.wheelset.values:
+        levels = np.asarray(ds.contact_force_spectrum.sel(wheelset=w).values, dtype=float)
+        if np.all(~np.isfinite(levels)):
+            lines.append(f"  wheelset {w}: no band (record too short)")
+            continue
+        k = int(np.nanargmax(np.where(np.isfinite(levels), levels, np.nan)))
+        lines.append(f"  wheelset {w}: {levels[k]:.1f} dB in the {bands[k]:g} Hz band")
+    return lines
 
 
 def _comfort_lines(ds) -> list[str]:
