@@ -124,19 +124,24 @@ def test_the_step_shortens_for_flats_joints_speed_and_rigid_track():
     assert (rigid.run.start, rigid.run.end) == (50.0, 570.0)
 
 
-def test_a_polygon_shortens_the_step_through_the_hook():
-    """The hook for ``[[vehicles.wheel_polygons]]`` (order, wheel_radius): a 20th-order polygon
-    on a 0.46 m wheel has a 0.1445 m wavelength, 20 steps of it at 200 km/h 0.13 ms: 0.1 ms."""
-    from types import SimpleNamespace
-
+def test_a_polygon_and_roughness_shorten_the_step():
+    """A 20th-order polygon on a 0.46 m wheel has a 0.1445 m wavelength, 20 steps of it at
+    200 km/h 0.13 ms: 0.1 ms.  ISO 3095 roughness: its shortest band's short edge,
+    3.15 mm 2^(-1/6) = 2.81 mm, times 2.5, 20 steps of it at 200 km/h: 6.3 us, 5 us."""
     from railvti.defaults import round_step, time_step_limits
 
-    s = _short()
-    vehicle = SimpleNamespace(wheel_flats=(), wheel_polygons=(SimpleNamespace(order=20, wheel_radius=0.46),))
-    view = SimpleNamespace(run=s.run, track=s.track, vehicles=(vehicle,), irregularity=())
-    limit = min(dt for _, dt in time_step_limits(view))
+    data = tomllib.loads(SHORT)
+    data["vehicles"][0]["wheel_polygons"] = [dict(wheelset=1, order=20, amplitude=1e-5)]
+    s = railvti.scenario_from_dict(data, source="short.toml")
+    limit = min(dt for _, dt in time_step_limits(s))
     assert limit == pytest.approx(2 * math.pi * 0.46 / 20 / (20 * 200 / 3.6))
-    assert round_step(limit) == pytest.approx(1e-4)
+    assert round_step(limit) == pytest.approx(1e-4) == s.run.time_step
+    data = tomllib.loads(SHORT)
+    data["irregularity"] = [dict(kind="roughness", spectrum="iso3095-limit", seed=1)]
+    s = railvti.scenario_from_dict(data, source="short.toml")
+    edge = 10 ** (-2.5) * 2 ** (-1 / 6)  # the 3.15 mm band's exact base-10 centre, less a sixth octave
+    assert min(dt for _, dt in time_step_limits(s)) == pytest.approx(2.5 * edge / (20 * 200 / 3.6), rel=1e-3)
+    assert s.run.time_step == pytest.approx(5e-6)
 
 
 def test_the_default_step_is_converged():
