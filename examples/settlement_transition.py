@@ -10,11 +10,13 @@ high-plasticity clay (preset ``settle-clay``).  The time step keeps 22 mm of tra
 step at either speed.  Writes into the output folder:
 
 - ``settlement_transition.png``: (a) the base case's settlement along the line at several
-  tonnages, closed and open loop; (b) the static gap under the sleepers at 50 MGT (where
-  voids open); (c) the longitudinal level's D1 standard deviation against tonnage for
-  every case; (d) hanging sleepers against tonnage; (e) Li and Selig against Varandas;
+  tonnages, closed and open loop; (b) the static gap under the sleepers at 120-180 m at
+  50 MGT (where voids open at the transition); (c) the longitudinal level's D1 standard
+  deviation against tonnage for every case; (d) hanging sleepers at 120-180 m against
+  tonnage; (e) Li and Selig against Varandas;
 - ``settlement_transition.csv``: one row per case and iteration: trains, tonnage, largest
-  settlement, settlement at 147 and 153 m, D1 standard deviation, hanging sleepers;
+  settlement, settlement at 147 and 153 m, D1 standard deviation, hanging sleepers at
+  120-180 m and over the whole stretch;
 - ``<case>.settle.nc``: each case's settle result.
 
 ``--quick`` runs the base case closed and open loop and Li and Selig, 3 iterations each
@@ -42,6 +44,16 @@ SPEEDS_KMH = (160.0, 300.0)
 #: m of travel per step (the preset's 5e-4 s at 160 km/h)
 STEP_LENGTH = 5.0e-4 * 160.0 / 3.6
 POSITIONS_M = (147.0, 153.0)
+#: m: the transition's neighbourhood, where gaps and hanging sleepers are counted (the
+#: stretch's own ends, where settled track meets track that does not settle, are left out)
+NEAR = (120.0, 180.0)
+
+
+def hanging_near(ds) -> np.ndarray:
+    """Per iteration, the sleepers within :data:`NEAR` whose static gap exceeds 0.01 mm."""
+    x = ds.line_sleeper_x.values
+    inside = (x >= NEAR[0]) & (x <= NEAR[1])
+    return (ds.static_gap.values[:, inside] > 1e-5).sum(axis=1)
 
 
 def scenario(preset: str, ramp: float, speed: float, iterations: int | None):
@@ -83,16 +95,17 @@ def main() -> None:
         ds = railvti.settle(sc, out / f"{name}.settle.nc", feedback=case["feedback"], message=lambda text: None)
         results.append((case, ds))
         x = ds.line_sleeper_x.values
-        hang = hanging_sleepers(ds)
+        hang = hanging_near(ds)
         for i in range(ds.sizes["iteration"]):
             s = ds.settlement.values[i]
             rows.append(dict(case=label(case), iteration=i + 1, trains=int(ds.trains[i]),
                              tonnage_mgt=float(ds.tonnage[i]), settlement_max=float(s.max()),
                              **{f"settlement_{p:g}m": float(np.interp(p, x, s)) for p in POSITIONS_M},
-                             d1_sd=float(ds.longitudinal_level_sd[i]), hanging_sleepers=int(hang[i])))
+                             d1_sd=float(ds.longitudinal_level_sd[i]), hanging_near_transition=int(hang[i]),
+                             hanging_sleepers=int(hanging_sleepers(ds)[i])))
         print(f"{label(case)}: {ds.sizes['iteration']} iterations, {float(ds.tonnage[-1]):.3g} MGT, largest "
               f"settlement {1e3 * float(ds.settlement.values[-1].max()):.2f} mm, D1 sd "
-              f"{1e3 * float(ds.longitudinal_level_sd[-1]):.3f} mm, {int(hang[-1])} hanging sleepers")
+              f"{1e3 * float(ds.longitudinal_level_sd[-1]):.3f} mm, {int(hang[-1])} hanging sleepers at the transition")
 
     fig, ax = plt.subplots(5, 1, figsize=(9, 17), constrained_layout=True)
     (case0, ds0), = [(c, d) for c, d in results[:1]]
@@ -108,15 +121,19 @@ def main() -> None:
     ax[0].legend(fontsize=7)
     for case, ds in results:
         if case["preset"] == "settle-transition" and case["feedback"]:
-            ax[1].plot(ds.line_sleeper_x.values, 1e3 * ds.static_gap.values[-1], label=label(case))
-    ax[1].set(xlabel="x (m)", ylabel="static gap (mm)", title="(b) where voids open, last iteration")
+            x = ds.line_sleeper_x.values
+            inside = (x >= NEAR[0]) & (x <= NEAR[1])
+            ax[1].plot(x[inside], 1e3 * ds.static_gap.values[-1, inside], label=label(case))
+    ax[1].set(xlabel="x (m)", ylabel="static gap (mm)", xlim=NEAR,
+              title="(b) where voids open at the transition, last iteration")
     ax[1].legend(fontsize=7)
     for case, ds in results:
         style = "--" if not case["feedback"] else "-"
         ax[2].plot(ds.tonnage.values, 1e3 * ds.longitudinal_level_sd.values, style, marker=".", label=label(case))
-        ax[3].plot(ds.tonnage.values, hanging_sleepers(ds), style, marker=".", label=label(case))
+        ax[3].plot(ds.tonnage.values, hanging_near(ds), style, marker=".", label=label(case))
     ax[2].set(xlabel="tonnage (MGT)", ylabel="D1 std (mm)", title="(c) longitudinal level, 3-25 m")
-    ax[3].set(xlabel="tonnage (MGT)", ylabel="hanging sleepers", title="(d) sleepers with a static gap > 0.01 mm")
+    ax[3].set(xlabel="tonnage (MGT)", ylabel="hanging sleepers",
+              title=f"(d) sleepers with a static gap > 0.01 mm, {NEAR[0]:g}-{NEAR[1]:g} m")
     for a in ax[2:4]:
         a.legend(fontsize=7)
     for case, ds in results:
