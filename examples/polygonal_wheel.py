@@ -128,7 +128,7 @@ def run_speed(base: railvti.Scenario, speed_kmh: float, orders, revolutions) -> 
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
     parser.add_argument("-o", "--output", default="study-polygonal-wheel", help="output folder")
     parser.add_argument("--quick", action="store_true", help=f"orders {QUICK_ORDERS} at 200 km/h only")
     args = parser.parse_args(argv)

@@ -43,7 +43,7 @@ def zhai_track(beam: str, elements_per_bay: int = 8, length: float = 30.0) -> Tr
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
     parser.add_argument("-o", "--output", default="study-rail-receptance", help="output folder")
     parser.add_argument("--quick", action="store_true", help="120 frequencies, 4 elements a bay")
     args = parser.parse_args(argv)

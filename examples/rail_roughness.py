@@ -67,7 +67,7 @@ def excitation_levels(scenario: railvti.Scenario, bands: dict, half_length: floa
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
     parser.add_argument("-o", "--output", default="study-rail-roughness", help="output folder")
     parser.add_argument("--quick", action="store_true", help=f"speeds {QUICK_SPEEDS} km/h over {QUICK_LENGTH:g} m")
     args = parser.parse_args(argv)

@@ -55,7 +55,7 @@ def _run(scenario: railvti.Scenario) -> dict:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
     parser.add_argument("-o", "--output", default="study-wheel-flat-timoshenko", help="output folder")
     parser.add_argument("--quick", action="store_true", help=f"speeds {QUICK_SPEEDS} km/h, the first impact only")
     args = parser.parse_args(argv)

@@ -123,9 +123,12 @@ def test_an_interrupted_run_says_so_and_leaves_no_file(tmp_path, sig):
     out = tmp_path / "r.nc"
     proc = subprocess.Popen([sys.executable, "-m", "railvti.cli", "run", str(f), "-o", str(out), "--quiet"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    deadline = time.monotonic() + 60
-    while not list(tmp_path.glob(".r.nc.*.part")) and time.monotonic() < deadline:
+    # the signal must come while the run writes its result (the .part file): on a loaded
+    # machine the interpreter's start and the kernel's first compilation take a while
+    deadline = time.monotonic() + 600
+    while not list(tmp_path.glob(".r.nc.*.part")) and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.1)
+    assert list(tmp_path.glob(".r.nc.*.part")), "the run never started writing its result"
     time.sleep(1.0)
     os.kill(proc.pid, sig)
     stdout, stderr = proc.communicate(timeout=60)

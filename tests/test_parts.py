@@ -126,7 +126,8 @@ def test_the_readme_scenario_from_parts_runs_and_check_says_where_values_came_fr
     assert r.exit_code == 0, r.output
     ds = railvti.read_result(out)
     assert ds.sizes["time"] > 5000 and "sperling_wz" in ds  # long enough for the comfort indices
-    assert tomllib.loads(ds.attrs["scenario"])["contact"] == {"model": "hertz", "wheel_radius": 0.46, "tread": "conical"}
+    assert tomllib.loads(ds.attrs["scenario"])["contact"] == {"model": "hertz", "wheel_radius": 0.46, "tread": "conical",
+                                                                          "filter": "none"}
 
 
 def test_presets_lists_the_parts_with_their_sources():
