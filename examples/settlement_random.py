@@ -12,8 +12,9 @@ in log tonnage) onto a common grid of tonnages before the ensemble's mean and 95
 
 - ``settlement_random.png``: (a) the D1 standard deviation against tonnage, every member
   and the ensemble's mean with its band; (b) three members' settlement along the line at
-  the last iteration; (c) the settlement's standard deviation over the stretch against its
-  mean, every member and iteration (how the unevenness grows with the settlement);
+  the last iteration; (c) the settlement's standard deviation against its mean, every
+  member and iteration, 25 m in from the stretch's ends (how the unevenness grows with the
+  settlement);
 - ``settlement_random.csv``: one row per tonnage of the grid: the ensemble's mean D1
   standard deviation, its standard error and the members counted;
 - ``sweep/``: the sweep's output folder (cases and summary, resumable).
@@ -39,6 +40,9 @@ import railvti  # noqa: E402
 from railvti.plot import save_study  # noqa: E402
 from railvti.presets import preset_path, sweep_preset_path  # noqa: E402
 from railvti.sweep import load_sweep, run_sweep  # noqa: E402
+
+#: m: panel (c) leaves out the stretch's ends, where settled track meets track that does not settle
+TRIM = 25.0
 
 
 def sweep_file(out: Path, quick: bool) -> Path:
@@ -91,10 +95,11 @@ def main() -> None:
     ax[1].invert_yaxis()
     ax[1].legend(fontsize=8)
     for ds in members:
-        s = ds.settlement.values
+        x = ds.line_sleeper_x.values
+        s = ds.settlement.values[:, (x > x[0] + TRIM) & (x < x[-1] - TRIM)]
         ax[2].plot(1e3 * s.mean(axis=1), 1e3 * s.std(axis=1), ".-", color="0.5", lw=0.6)
     ax[2].set(xlabel="mean settlement (mm)", ylabel="std of the settlement (mm)",
-              title="(c) unevenness against settlement")
+              title=f"(c) unevenness against settlement, {TRIM:g} m in from the stretch's ends")
     rows = [dict(tonnage_mgt=float(t), d1_sd_mean=float(m), d1_sd_sem=float(e), members=len(members))
             for t, m, e in zip(grid, mean, sem)]
     png, csv = save_study(fig, rows, out, "settlement_random")
