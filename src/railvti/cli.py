@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
 import warnings
 from pathlib import Path
@@ -305,11 +306,34 @@ def comfort(result: str, as_json: bool) -> None:
 
 
 class _Terminated(Exception):
-    """SIGTERM or SIGHUP arrived: stop the run as Ctrl-C does."""
+    """SIGINT, SIGTERM or SIGHUP arrived: stop the run."""
 
 
-def _on_signal(signum, frame):  # noqa: ARG001 - the signal handler's signature
-    raise _Terminated(signum)
+class _Signals:
+    """SIGINT, SIGTERM and SIGHUP stop a run: the handler raises :class:`_Terminated` and
+    notes the signal, and :meth:`check` (called after every chunk of steps) raises it again.
+    Python drops an exception raised in a finaliser or weakref callback, where a signal can
+    land while the run writes its file; without the note the run would go on to its end."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+    def __enter__(self) -> "_Signals":
+        self.caught: list[int] = []
+        self.previous = {sig: signal.signal(sig, self._on_signal) for sig in self.SIGNALS}
+        return self
+
+    def _on_signal(self, signum, frame):  # noqa: ARG002 - the signal handler's signature
+        self.caught.append(signum)
+        raise _Terminated(signum)
+
+    def check(self) -> None:
+        if self.caught:
+            raise _Terminated(self.caught[0])
+
+    def __exit__(self, *exc) -> bool:
+        for sig, handler in self.previous.items():
+            signal.signal(sig, handler)
+        return False
 
 
 def _writable(out: str) -> str | None:
@@ -354,7 +378,6 @@ def _compile_notice() -> None:
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) -> None:
     """Run a scenario FILE (or --preset NAME) and write its result file (streamed while it runs)."""
-    import signal
 
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
@@ -382,7 +405,7 @@ def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) 
     km = lambda steps: r.position(steps * r.time_step) / 1e3  # noqa: E731
     done = [0]
     existed = Path(out).exists()
-    previous = {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    signals = _Signals().__enter__()
     try:
         with compiling(_compile_notice):
             if show:
@@ -392,12 +415,17 @@ def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) 
                     task = bar.add_task("run", total=n_steps, km=f"{km(0):.3f}/{km(n_steps):.3f} km")
 
                     def progress(steps: int, total: int) -> None:
+                        signals.check()
                         done[0] = steps
                         bar.update(task, completed=steps, km=f"{km(steps):.3f}/{km(total):.3f} km")
 
                     ds = simulate(scenario, out, progress=progress)
             else:
-                ds = simulate(scenario, out, progress=lambda steps, total: done.__setitem__(0, steps))
+                def progress(steps: int, total: int) -> None:
+                    signals.check()
+                    done[0] = steps
+
+                ds = simulate(scenario, out, progress=progress)
     except (RunawayError, ProfileError) as exc:
         click.echo(f"error: {path}: {exc}", err=True)
         sys.exit(1)
@@ -416,8 +444,10 @@ def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) 
         click.echo(f"error: cannot write the result file {out} (--output): {exc.strerror or exc}", err=True)
         sys.exit(EXIT_INVALID)
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+        signals.__exit__()
+    if signals.caught:
+        click.echo(f"note: {signal.Signals(signals.caught[0]).name} came as the run ended: its result is complete",
+                   err=True)
     with ds:
         for line in result_lines(ds):
             click.echo(line)
@@ -439,7 +469,6 @@ def settle_cmd(file: str | None, preset: str | None, out: str | None, plot_dir: 
                quiet: bool) -> None:
     """Differential settlement under traffic: run the scenario's train again and again over
     the settling track (its [settlement] table, docs/settlement.md)."""
-    import signal
 
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -458,7 +487,7 @@ def settle_cmd(file: str | None, preset: str | None, out: str | None, plot_dir: 
         sys.exit(EXIT_INVALID)
     law = scenario.settlement
     done = {"trains": 0, "iterations": 0}
-    previous = {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    signals = _Signals().__enter__()
     try:
         with compiling(_compile_notice), Progress(
                 TextColumn("settling"), BarColumn(), TextColumn("{task.completed:,}/{task.total:,} trains"),
@@ -466,6 +495,7 @@ def settle_cmd(file: str | None, preset: str | None, out: str | None, plot_dir: 
             task = bar.add_task("settle", total=law.trains, mgt="0 MGT")
 
             def progress(trains: int, total: int, mgt: float) -> None:
+                signals.check()
                 done["trains"] = trains
                 done["iterations"] += 1
                 bar.update(task, completed=trains, mgt=f"{mgt:.4g} MGT")
@@ -482,8 +512,7 @@ def settle_cmd(file: str | None, preset: str | None, out: str | None, plot_dir: 
                    f"command again to continue", err=True)
         sys.exit(128 + int(sig))
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+        signals.__exit__()
     n = ds.sizes["iteration"]
     if n:
         s_max = float(ds["settlement"].values[-1].max())
