@@ -235,9 +235,9 @@ def _write(tmp_path: Path, d: dict, name: str = "s.toml") -> Path:
     return p
 
 
-def _settle(path, out, **kw):
-    return subprocess.run([sys.executable, "-m", "railvti.cli", "settle", str(path), "-o", str(out), "--quiet"],
-                          capture_output=True, text=True, **kw)
+def _settle(path, out, *extra, **kw):
+    return subprocess.run([sys.executable, "-m", "railvti.cli", "settle", str(path), "-o", str(out), "--quiet",
+                           *map(str, extra)], capture_output=True, text=True, **kw)
 
 
 def test_resume_after_kill_gives_the_uninterrupted_result(tmp_path):
@@ -245,8 +245,10 @@ def test_resume_after_kill_gives_the_uninterrupted_result(tmp_path):
     d["settlement"]["max_iterations"] = 5
     path = _write(tmp_path, d)
     whole = tmp_path / "whole.nc"
-    done = _settle(path, whole, timeout=600)
+    done = _settle(path, whole, "--plot", tmp_path / "figures", timeout=600)
     assert done.returncode == 0, done.stderr
+    assert "5 iterations" in done.stdout and "stopped at settlement.max_iterations = 5" in done.stderr
+    assert sorted(p.name for p in (tmp_path / "figures").iterdir()) == ["level.png", "settlement.png"]
     killed = tmp_path / "killed.nc"
     proc = subprocess.Popen([sys.executable, "-m", "railvti.cli", "settle", str(path), "-o", str(killed), "--quiet"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
