@@ -43,7 +43,7 @@ def main() -> None:
     args = ap.parse_args()
     sc = railvti.load_scenario(preset_path("settle-transition"))
     law = sc.settlement
-    sleepers = S._sleepers(sc)
+    sleepers = S.settling_sleepers(sc)
     x_level = S._level_x(sc, sleepers)
     t0 = time.perf_counter()
     life = S.settle(sc.replace(settlement=law.replace(max_iterations=args.iterations)), message=lambda t: None)

@@ -52,8 +52,7 @@ NEAR = (120.0, 180.0)
 def hanging_near(ds) -> np.ndarray:
     """Per iteration, the sleepers within :data:`NEAR` whose static gap exceeds 0.01 mm."""
     x = ds.line_sleeper_x.values
-    inside = (x >= NEAR[0]) & (x <= NEAR[1])
-    return (ds.static_gap.values[:, inside] > 1e-5).sum(axis=1)
+    return hanging_sleepers(ds.isel(line_sleeper=(x >= NEAR[0]) & (x <= NEAR[1])))
 
 
 def scenario(preset: str, ramp: float, speed: float, iterations: int | None):

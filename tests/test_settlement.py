@@ -336,7 +336,7 @@ def test_slow_train_loads_are_the_static_influence():
     deviation = {}
     for speed, dt in ((20.0, 4e-3), (160.0, 5e-4)):
         sc = base.replace(run=base.run.replace(speed_kmh=speed, time_step=dt))
-        sleepers = S._sleepers(sc)
+        sleepers = S.settling_sleepers(sc)
         loads, model = S.settlement_loads(sc, sleepers, np.zeros(sleepers.size))
         worst = 0.0
         for x in (100.2, 200.4):  # soft, then stiff formation

@@ -310,17 +310,16 @@ class _Terminated(Exception):
 
 
 class _Signals:
-    """SIGINT, SIGTERM and SIGHUP stop a run: the handler raises :class:`_Terminated` and
-    notes the signal, and :meth:`check` (called after every chunk of steps) raises it again.
-    Python drops an exception raised in a finaliser or weakref callback, where a signal can
+    """SIGINT, SIGTERM and SIGHUP stop a run (from construction to :meth:`restore`): the
+    handler raises :class:`_Terminated` and notes the signal, and :meth:`check` (called
+    after every chunk of steps) raises it again.  Python drops an exception raised in a finaliser or weakref callback, where a signal can
     land while the run writes its file; without the note the run would go on to its end."""
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
-    def __enter__(self) -> "_Signals":
+    def __init__(self):
         self.caught: list[int] = []
         self.previous = {sig: signal.signal(sig, self._on_signal) for sig in self.SIGNALS}
-        return self
 
     def _on_signal(self, signum, frame):  # noqa: ARG002 - the signal handler's signature
         self.caught.append(signum)
@@ -330,10 +329,10 @@ class _Signals:
         if self.caught:
             raise _Terminated(self.caught[0])
 
-    def __exit__(self, *exc) -> bool:
+    def restore(self) -> None:
+        """Put back the handlers there were before."""
         for sig, handler in self.previous.items():
             signal.signal(sig, handler)
-        return False
 
 
 def _writable(out: str) -> str | None:
@@ -405,7 +404,7 @@ def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) 
     km = lambda steps: r.position(steps * r.time_step) / 1e3  # noqa: E731
     done = [0]
     existed = Path(out).exists()
-    signals = _Signals().__enter__()
+    signals = _Signals()
     try:
         with compiling(_compile_notice):
             if show:
@@ -444,7 +443,7 @@ def run_cmd(file: str | None, preset: str | None, out: str | None, quiet: bool) 
         click.echo(f"error: cannot write the result file {out} (--output): {exc.strerror or exc}", err=True)
         sys.exit(EXIT_INVALID)
     finally:
-        signals.__exit__()
+        signals.restore()
     if signals.caught:
         click.echo(f"note: {signal.Signals(signals.caught[0]).name} came as the run ended: its result is complete",
                    err=True)
@@ -487,7 +486,7 @@ def settle_cmd(file: str | None, preset: str | None, out: str | None, plot_dir: 
         sys.exit(EXIT_INVALID)
     law = scenario.settlement
     done = {"trains": 0, "iterations": 0}
-    signals = _Signals().__enter__()
+    signals = _Signals()
     try:
         with compiling(_compile_notice), Progress(
                 TextColumn("settling"), BarColumn(), TextColumn("{task.completed:,}/{task.total:,} trains"),
@@ -512,7 +511,7 @@ def settle_cmd(file: str | None, preset: str | None, out: str | None, plot_dir: 
                    f"command again to continue", err=True)
         sys.exit(128 + int(sig))
     finally:
-        signals.__exit__()
+        signals.restore()
     n = ds.sizes["iteration"]
     if n:
         s_max = float(ds["settlement"].values[-1].max())

@@ -22,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .scenario import Scenario, settling_range
+from .scenario import Scenario, scenario_hash, settling_range
 
 __all__ = ["settle", "hanging_sleepers", "harmonic_sum", "varandas_settlement", "li_selig_strain", "settlement_loads", "SettleFileError",
-           "d1_standard_deviation", "train_mass"]
+           "d1_standard_deviation", "train_mass", "settling_sleepers"]
 
 #: terms of ``n^(-beta)`` summed directly before Euler-Maclaurin takes over
 _TABLE = 4096
@@ -286,14 +286,8 @@ def d1_standard_deviation(level: np.ndarray, spacing: float, band=(3.0, 25.0)) -
 # --------------------------------------------------------------------------- the loop
 
 
-def scenario_digest(scenario: Scenario) -> str:
-    """SHA-256 of the scenario (its settlement table included) and its input files."""
-    from .scenario import scenario_hash
-
-    return scenario_hash(scenario)
-
-
-def _sleepers(scenario: Scenario) -> np.ndarray:
+def settling_sleepers(scenario: Scenario) -> np.ndarray:
+    """Line indices of the sleepers that settle (``[settlement] start .. end``)."""
     (lo, hi), _ = settling_range(scenario)
     ls = scenario.track.sleeper_spacing
     return np.arange(int(np.ceil(lo / ls - 1e-9)), int(np.floor(hi / ls + 1e-9)) + 1, dtype=np.int64)
@@ -335,8 +329,8 @@ def settle(scenario: Scenario, out: str | Path | None = None, progress=None, mes
     law = scenario.settlement
     if law is None:
         raise ValueError(f"{scenario.name or 'scenario'}: settle needs a [settlement] table")
-    sleepers = _sleepers(scenario)
-    digest = scenario_digest(scenario) + ("" if feedback else "-open-loop")
+    sleepers = settling_sleepers(scenario)
+    digest = scenario_hash(scenario) + ("" if feedback else "-open-loop")
     rows, state = [], None
     if out is not None and Path(out).exists():
         rows, state = _resume(Path(out), digest, message)

@@ -8,7 +8,6 @@ check``, which must not load the stepping and result stack; the physics each lin
 
 from __future__ import annotations
 
-import math
 
 from pathlib import Path
 
@@ -50,16 +49,14 @@ def settlement_lines(s: Scenario) -> list[str]:
     st = s.settlement
     if st is None or s.track.model != "dsm":
         return []
-    from .scenario import settling_range
-    from .settlement import MGT, train_mass
+    from .settlement import MGT, settling_sleepers, train_mass
 
-    (lo, hi), _ = settling_range(s)
+    k = settling_sleepers(s)
     ls = s.track.sleeper_spacing
-    k0, k1 = int(math.ceil(lo / ls - 1e-9)), int(math.floor(hi / ls + 1e-9))
     law = ("Varandas et al. 2014 on the ballast force" if st.law == "varandas" else
            f"Li and Selig 1996 on the subgrade force, {len(st.layers)} layer(s)")
     return [f"settlement: {law}; {st.trains:,} trains of {train_mass(s) / 1e3:.4g} t = {st.trains * train_mass(s) / MGT:.4g} "
-            f"MGT; sleepers {k0 * ls:g} .. {k1 * ls:g} m ({k1 - k0 + 1} settle); at most {1e3 * st.max_increment:g} mm "
+            f"MGT; sleepers {k[0] * ls:g} .. {k[-1] * ls:g} m ({k.size} settle); at most {1e3 * st.max_increment:g} mm "
             f"an iteration, {st.max_iterations} iterations (railvti settle)"]
 
 
